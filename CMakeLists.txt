@@ -1,0 +1,47 @@
+# lss-emu: an emulator of a bus of Lynxmotion Smart Servos.
+cmake_minimum_required(VERSION 3.25)
+project(lss-emu VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(LSS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LSS_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(LSS_UNIT_ONLY "Only build and register the unit tests (sanitizer leg)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(LSS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Dependencies: Debian 12 packages only (scripts/setup.sh installs them).
+find_package(Threads REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+if(LSS_BUILD_BENCH AND NOT LSS_SANITIZE)
+  find_package(benchmark REQUIRED)
+endif()
+
+enable_testing()
+
+# Every include is rooted at the repository top: #include "protocol/parser.hpp".
+set(LSS_INCLUDE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(protocol)
+add_subdirectory(emulator)
+add_subdirectory(tests)
+if(LSS_BUILD_BENCH AND NOT LSS_SANITIZE)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# emulator/bus: targets are added here as the layer is built.

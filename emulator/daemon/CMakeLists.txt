@@ -1,0 +1,1 @@
+# emulator/daemon: targets are added here as the layer is built.

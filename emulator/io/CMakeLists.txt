@@ -1,0 +1,1 @@
+# emulator/io: targets are added here as the layer is built.

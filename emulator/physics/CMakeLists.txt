@@ -1,0 +1,1 @@
+# emulator/physics: targets are added here as the layer is built.

@@ -1,0 +1,1 @@
+# emulator/servo: targets are added here as the layer is built.

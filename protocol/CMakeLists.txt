@@ -1,0 +1,1 @@
+# protocol: targets are added here as the layer is built.

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Sets up, builds and runs every test of lss-emu; exit status = the tests' status.
+#   scripts/test.sh            normal build: unit + end-to-end tests, then the sanitizer leg
+#   scripts/test.sh --quick    normal build only (no sanitizer leg)
+#   scripts/test.sh --sanitize only the ASan+UBSan leg (unit tests)
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+cd "$top"
+mode=${1:-all}
+"$top/scripts/setup.sh"
+jobs=$(nproc 2>/dev/null || echo 2)
+status=0
+
+if [ "$mode" = all ] || [ "$mode" = --quick ]; then
+  echo "== build (RelWithDebInfo) =="
+  "$top/scripts/build.sh" "$top/build" RelWithDebInfo
+  echo "== tests =="
+  (cd "$top/build" && ctest --output-on-failure -j "$jobs" --timeout 300) || status=1
+fi
+
+if [ "$mode" = all ] || [ "$mode" = --sanitize ]; then
+  echo "== build (ASan + UBSan, unit tests) =="
+  "$top/scripts/build.sh" "$top/build-asan" Debug -DLSS_SANITIZE=ON -DLSS_UNIT_ONLY=ON -DLSS_BUILD_BENCH=OFF
+  echo "== unit tests under sanitizers =="
+  (cd "$top/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+     ctest --output-on-failure -j "$jobs" -L unit --timeout 600) || status=1
+fi
+
+exit $status
