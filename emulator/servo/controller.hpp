@@ -1,0 +1,51 @@
+// The servo firmware's control law: from the motion profile's reference and the
+// sensors to a drive command for the H-bridge, once per physics period.
+// Pure functions of their inputs and a small state; no clock.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "emulator/physics/plant.hpp"
+
+namespace lss::servo {
+
+/// What the firmware wants of the motor this period.
+enum class DriveMode : std::uint8_t {
+  Limp,      ///< bridge open (L, safe mode, boot, unpowered)
+  Position,  ///< follow ref_position/ref_velocity (moving, AS gains) or hold target (AH gains)
+  Wheel,     ///< speed loop on wheel_velocity_rad_s
+  FullSpeed, ///< EM0: drive at full duty towards target, hold there
+};
+
+struct ControlInput {
+  DriveMode mode = DriveMode::Limp;
+  bool moving = false;                 ///< true while a profile runs (AS gains), false when holding (AH)
+  double ref_position_rad = 0.0;       ///< profile reference, factory frame
+  double ref_velocity_rad_s = 0.0;
+  double target_position_rad = 0.0;    ///< final target of the move (hold point)
+  double wheel_velocity_rad_s = 0.0;
+  std::int32_t angular_stiffness = 0;  ///< AS, −10..10
+  std::int32_t holding_stiffness = 4;  ///< AH, −10..10
+  std::int32_t max_motor_duty = 1023;  ///< MMD, 0..1023 caps |duty|
+  std::optional<double> current_limit_a;  ///< keep |I| at or below this (protection / CH / CL)
+};
+
+/// Per-servo memory of the controller (integrators, filters).
+struct ControllerState {
+  double integral = 0.0;
+  double last_error = 0.0;
+};
+
+/// Motor constants the controller needs (from the model's data table).
+struct ControllerMotor {
+  double resistance_ohm = 3.0;
+  double ke_v_s_rad = 1.15;
+  double duty_limit = 0.97;
+};
+
+/// One period of the control law; period_s is the physics period.
+physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
+                                   const ControllerMotor& motor, double period_s, ControllerState& state);
+
+}  // namespace lss::servo
