@@ -1,1 +1,6 @@
-# bench: targets are added here as the layer is built.
+# Benchmarks (Google Benchmark), one folder per area; scripts/bench.sh runs them.
+foreach(sub protocol physics daemon)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,41 @@
+// EEPROM of one servo as the firmware sees it, and the storage it persists to.
+// The firmware (servo.cpp) decides the keys; a store only keeps them safe.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace lss::servo {
+
+/// The configuration values of one servo, by key ("id", "baud", "origin_ddeg", ...).
+/// A key that is absent is unset (e.g. no first position: "first_position_ddeg" absent).
+using EepromImage = std::map<std::string, std::int32_t>;
+
+/// Where servo EEPROMs live. Keyed by the servo's serial number (stable across ID changes).
+class EepromStore {
+ public:
+  virtual ~EepromStore() = default;
+  /// The stored image, or nullopt for a servo never written (factory fresh).
+  virtual std::optional<EepromImage> load(std::uint32_t serial) = 0;
+  /// Persists the whole image (atomically, for file stores) before returning.
+  virtual void save(std::uint32_t serial, const EepromImage& image) = 0;
+};
+
+/// A store in memory (tests, and a daemon run without a state directory).
+class MemoryEepromStore final : public EepromStore {
+ public:
+  std::optional<EepromImage> load(std::uint32_t serial) override {
+    auto it = images_.find(serial);
+    if (it == images_.end()) return std::nullopt;
+    return it->second;
+  }
+  void save(std::uint32_t serial, const EepromImage& image) override { images_[serial] = image; }
+  std::size_t size() const { return images_.size(); }
+
+ private:
+  std::map<std::uint32_t, EepromImage> images_;
+};
+
+}  // namespace lss::servo

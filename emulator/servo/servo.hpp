@@ -1,0 +1,84 @@
+// One virtual LSS servo: the firmware's state machine. It owns no fd and reads
+// no clock: the bus hands it frames and the physics period's sensor readings
+// with explicit timestamps, and it hands back replies and drive commands.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "emulator/physics/plant.hpp"
+#include "emulator/servo/eeprom.hpp"
+#include "emulator/time.hpp"
+#include "protocol/frame.hpp"
+#include "protocol/reply.hpp"
+
+namespace lss::servo {
+
+/// Explicit power states of the firmware.
+enum class PowerState : std::uint8_t {
+  Off,             ///< no power: deaf, limp, draws nothing
+  Booting,         ///< power-on or RESET: deaf for the boot delay
+  Serial,          ///< normal operation in serial ("smart") mode
+  Rc,              ///< RC mode (CRC1/CRC2 + RESET): ignores serial until reconfigured and power-cycled
+  FirmwareUpdate,  ///< UPDATE + CONFIRM: silent until power-cycled
+};
+
+/// Fixed facts of one physical servo.
+struct ServoIdentity {
+  std::string model = "LSS-ST1";
+  std::uint32_t serial = 0;
+  std::uint8_t factory_id = 0;
+  std::uint32_t factory_baud = 115200;
+};
+
+struct ServoTiming {
+  TimeUs boot_delay_us = 1'250'000;
+  TimeUs reply_latency_us = 150;  ///< from the end of a query to the earliest start of its reply
+};
+
+/// Called for every reply the firmware wants to send: the text and the earliest
+/// virtual time its first byte may start on the wire.
+using ReplyFn = std::function<void(const protocol::Reply& reply, TimeUs ready_us)>;
+
+class Servo {
+ public:
+  Servo(ServoIdentity identity, ServoTiming timing, EepromStore& store);
+
+  /// Power applied at now_us: boot silence, then the session is rebuilt from EEPROM.
+  void power_on(TimeUs now_us);
+  /// Power removed: session and virtual position lost, limp.
+  void power_off(TimeUs now_us);
+  PowerState power_state() const;
+
+  /// True when a frame for `frame_id` addresses this servo (its session ID,
+  /// broadcast 254, and an alias set by the duplicate_id fault).
+  bool addressed_by(std::uint8_t frame_id) const;
+  /// A complete frame heard at now_us (the bus has already decided this servo
+  /// hears the host's baud). The servo ignores it unless listening and addressed.
+  void on_frame(const protocol::Frame& frame, TimeUs now_us, const ReplyFn& reply);
+
+  /// Timers (end of boot, DEFAULT/UPDATE expiry ...). Cheap when nothing is due.
+  void tick(TimeUs now_us);
+  /// Next time tick() has something to do, or kNever.
+  TimeUs next_deadline_us() const;
+
+  /// Once per physics period: sensors in, drive command out (profile, control law, protection).
+  physics::DriveCommand control(const physics::JointReading& sensors, TimeUs now_us, double period_s);
+
+  std::uint8_t session_id() const;     ///< the ID it answers to now
+  std::uint32_t session_baud() const;  ///< the baud it listens and talks at now
+  const ServoIdentity& identity() const;
+
+  /// Fault hooks.
+  void set_alias_id(std::optional<std::uint8_t> alias);
+  void set_encoder_offset_ddeg(std::int32_t offset_ddeg);
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace lss::servo
