@@ -33,8 +33,9 @@ struct ControlInput {
 
 /// Per-servo memory of the controller (integrators, filters).
 struct ControllerState {
-  double integral = 0.0;
-  double last_error = 0.0;
+  double integral = 0.0;      ///< wheel mode: integral of the speed error, in duty
+  double last_error = 0.0;    ///< last position or speed error (diagnostics)
+  DriveMode last_mode = DriveMode::Limp;  ///< the integral restarts when the mode changes
 };
 
 /// Motor constants the controller needs (from the model's data table).
@@ -44,8 +45,28 @@ struct ControllerMotor {
   double duty_limit = 0.97;
 };
 
+/// Gains of the control law, in duty per unit of error. The defaults are the
+/// documented choice (models/README.md "Control law"); tests may override them.
+struct ControllerGains {
+  double kp_move_per_rad = 6.0;       ///< position gain while moving at AS 0
+  double kp_hold_per_rad = 2.5;       ///< holding gain at AH 0 (AH 4 default → 10 /rad)
+  double kd_per_rad_s = 0.05;         ///< velocity-error damping at stiffness 0
+  double kp_full_speed_per_rad = 60.0;  ///< EM0: saturates until about 1° from the target
+  double kp_wheel_per_rad_s = 0.15;   ///< wheel speed loop, proportional
+  double ki_wheel_per_rad = 2.0;      ///< wheel speed loop, integral (duty per rad of accumulated error)
+  double wheel_integral_limit = 0.3;  ///< anti-windup bound of the wheel integral, duty
+};
+
+/// Stiffness step (AS or AH, −10..10) → gain multiplier: doubles every two steps.
+double stiffness_gain_factor(std::int32_t stiffness);
+
 /// One period of the control law; period_s is the physics period.
 physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
                                    const ControllerMotor& motor, double period_s, ControllerState& state);
+
+/// The same with explicit gains.
+physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
+                                   const ControllerMotor& motor, double period_s, ControllerState& state,
+                                   const ControllerGains& gains);
 
 }  // namespace lss::servo
