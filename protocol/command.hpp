@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 
 namespace lss::protocol {
@@ -75,6 +76,12 @@ struct CommandSpec {
   std::string_view summary;  ///< one line for --list-commands and the README
 };
 
+/// True when a row takes TRUE/FALSE as 1/0 (`#5EMTrue`): a non-query row whose
+/// value range is exactly 0..1 (EM, CEM).
+constexpr bool accepts_word_value(const CommandSpec& r) {
+  return r.kind != Kind::Query && r.value_use != ValueUse::None && r.min == 0 && r.max == 1;
+}
+
 /// The whole table, in the order of the protocol page.
 std::span<const CommandSpec> command_table();
 
@@ -88,14 +95,31 @@ struct ModifierSpec {
 };
 std::span<const ModifierSpec> modifier_table();
 
+/// The modifier row with exactly these upper-case letters, or nullptr.
+const ModifierSpec* find_modifier(std::string_view letters);
+
+/// The modifier row of m.
+const ModifierSpec& modifier_spec(Mod m);
+
 /// Row for exactly these upper-case letters, or nullptr.
 const CommandSpec* find_command(std::string_view letters);
 
 /// Longest row whose letters are a prefix of `letters` (upper case), or nullptr.
 const CommandSpec* longest_prefix_command(std::string_view letters);
 
-/// The row of a given Cmd (the first, when several rows share it).
+/// The row of a given Cmd (the first, when several rows share it). Cmd::CIPE and
+/// Cmd::CMaxMotorDuty deliberately have no row (no evidence clients send them):
+/// check has_row() first; for them spec_of returns an unrelated row.
 const CommandSpec& spec_of(Cmd cmd);
+
+/// True when some row of the table carries this Cmd.
+bool has_row(Cmd cmd);
+
+/// The checks of self_check() on arbitrary rows (tests feed it bad tables).
+/// require_every_cmd: every Cmd except the deliberately rowless ones needs a row.
+/// Returns "" when fine, else a description of the first problem.
+std::string check_table(std::span<const CommandSpec> rows, std::span<const ModifierSpec> mods,
+                        bool require_every_cmd);
 
 /// Checks the table: no duplicate letters, no row that can never be reached
 /// (shadowed), every Cmd has a row, ranges sane. Returns an empty string when

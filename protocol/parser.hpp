@@ -3,10 +3,12 @@
 // Pure: standard library only.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
 
+#include "protocol/command_index.hpp"
 #include "protocol/frame.hpp"
 
 namespace lss::protocol {
@@ -24,8 +26,10 @@ class Parser {
   static constexpr std::size_t kMaxFrameLength = 64;
 
   /// Feeds one byte. Returns a frame when this byte completes one: a '\r' or
-  /// '\n', a '#' starting the next command, or the first letter of the next
-  /// command of a group line (`#0QD0QC0\r`). At most one frame per byte.
+  /// '\n', a '#' starting the next command, or, in a group line
+  /// (`#0QD0QC0\r`), the letter that shows the next letters cannot be a
+  /// modifier of the current command (the 'Q' of QC; the 'O' of `D5CO9`).
+  /// At most one frame per byte. The rules are in docs/protocol-notes.md.
   std::optional<Frame> push(std::uint8_t byte);
 
   /// Feeds a buffer, calling on_frame(const Frame&) for each frame in order.
@@ -41,19 +45,44 @@ class Parser {
   const ParserStats& stats() const { return stats_; }
 
  private:
-  // Implementation state lives in parser.cpp's design; fixed-size members only.
   enum class State : std::uint8_t { Idle, Id, Letters, Value, ModLetters, ModValue, Discard };
+  /// A number being read: sign, magnitude (saturating), or a TRUE/FALSE word.
+  struct Number {
+    std::uint32_t magnitude = 0;
+    bool negative = false;
+    bool have_sign = false;
+    bool have_digits = false;
+    bool overflow = false;  ///< beyond 32 bits signed
+    bool word = false;      ///< came from TRUE/FALSE
+  };
+
+  void start_frame();
+  void start_group_command();
+  void discard();
+  void count_discarded();
+  std::optional<Frame> finish();
+  std::optional<Frame> complete_command();
+  bool resolve_run_as_command();
+  bool append_letter(char c);
+  bool run_can_be_modifier() const;
+  const ModifierSpec* run_exact_modifier() const;
+  void store_modifier();
+  static bool accumulate(Number& n, char c);
+
   State state_ = State::Idle;
-  std::uint8_t len_ = 0;                 // bytes of the current frame so far
-  char letters_[8] = {};                 // pending letters, upper case
-  std::uint8_t letter_count_ = 0;
-  std::int64_t number_ = 0;
-  bool negative_ = false;
-  bool have_digits_ = false;
-  bool overflow_ = false;
-  std::uint16_t id_ = 0;
+  std::uint8_t len_ = 0;                 // bytes of the current command so far (bounded)
+  char run_[kMaxLetters] = {};           // current run of letters, upper case
+  std::uint8_t run_len_ = 0;
+  std::uint64_t run_key_ = 0;            // run_ packed as a lookup key
+  std::uint16_t id_ = 0;                 // saturates above 255
   bool have_id_ = false;
-  Frame frame_{};
+  const CommandSpec* spec_ = nullptr;    // the current command's row, once resolved
+  Number value_{};
+  const ModifierSpec* mod_ = nullptr;    // the modifier whose value is being read
+  Number mod_value_{};
+  std::array<Modifier, kMaxModifiers> mods_{};
+  std::uint8_t mod_count_ = 0;
+  bool mod_invalid_ = false;             // a modifier was malformed or out of range
   ParserStats stats_{};
 };
 
