@@ -1,0 +1,330 @@
+// MujocoPlant: the motor, supply and thermal model of every servo around one
+// mj_step per period, the generated bus MJCF and the one joint binding.
+// The hot path (step) allocates nothing and touches a few numbers per servo.
+#include "emulator/physics/physics.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+namespace lss::physics {
+namespace {
+
+/// Joint damping that turns a blocked joint into a true stall: 1.8 N·m of stall
+/// torque moves it by 1.8e-6 rad/s. MuJoCo's Euler step treats damping
+/// implicitly, so this stays stable at any period.
+constexpr double kLockDamping_nm_s_rad = 1e6;
+/// R(T) never drops below this fraction of R25 (an absurdly cold ambient).
+constexpr double kMinResistanceFraction = 0.2;
+
+std::string default_joint_name(std::uint8_t id) { return "lss_" + std::to_string(static_cast<int>(id)); }
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- generated MJCF
+
+std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPhysics& bus, TimeUs period_us) {
+  std::ostringstream x;
+  const std::size_t n = joints.size();
+  x << "<mujoco model=\"lss-bus\">\n"
+    << "  <compiler angle=\"radian\" autolimits=\"true\"/>\n"
+    << "  <option timestep=\"" << fmt(static_cast<double>(period_us) * 1e-6)
+    << "\" integrator=\"Euler\" gravity=\"0 0 -9.81\">\n"
+    << "    <flag contact=\"disable\"/>\n"
+    << "  </option>\n"
+    << "  <size njmax=\"" << 2 * n + 16 << "\" nconmax=\"4\"/>\n"
+    << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
+    << "  <worldbody>\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    const PlantJoint& j = joints[i];
+    const HornLoad& load = j.load;
+    const std::string id = std::to_string(static_cast<int>(j.servo_id));
+    const std::string name = j.joint_name.empty() ? default_joint_name(j.servo_id) : j.joint_name;
+    const double ih = bus.horn_inertia_kg_m2;
+    const double e = std::max(load.inertia_kg_m2, 0.0);
+    // A disc's inertia about its axis is twice that about a diameter: keeps the triangle inequality.
+    const std::string diag = load.gravity ? fmt(ih + e / 2) + " " + fmt(ih + e) + " " + fmt(ih + e / 2)
+                                          : fmt(ih + e / 2) + " " + fmt(ih + e / 2) + " " + fmt(ih + e);
+    x << "    <body name=\"servo_" << id << "\" pos=\"" << fmt(0.1 * static_cast<double>(i % 16)) << ' '
+      << fmt(0.1 * static_cast<double>(i / 16)) << " 0.2\">\n"
+      << "      <joint name=\"" << name << "\" type=\"hinge\" axis=\"" << (load.gravity ? "0 1 0" : "0 0 1")
+      << "\" frictionloss=\"" << fmt(std::max(load.friction_nm, 0.0)) << "\"/>\n"
+      << "      <inertial pos=\"0 0 0\" mass=\"" << fmt(bus.horn_mass_kg) << "\" diaginertia=\"" << diag << "\"/>\n"
+      << "      <geom type=\"cylinder\" size=\"0.012 0.002\" zaxis=\"" << (load.gravity ? "0 1 0" : "0 0 1")
+      << "\"/>\n";
+    if (load.mass_kg > 0.0) {
+      x << "      <body name=\"load_" << id << "\" pos=\"" << fmt(load.arm_m) << " 0 0\">\n"
+        << "        <inertial pos=\"0 0 0\" mass=\"" << fmt(load.mass_kg) << "\" diaginertia=\"1e-7 1e-7 1e-7\"/>\n"
+        << "        <geom type=\"sphere\" size=\"0.01\"/>\n"
+        << "      </body>\n";
+    }
+    x << "    </body>\n";
+  }
+  x << "  </worldbody>\n</mujoco>\n";
+  return x.str();
+}
+
+// ---------------------------------------------------------------- joint binding
+
+std::vector<int> bind_joints(const mjModel& m, const std::vector<PlantJoint>& joints) {
+  std::vector<int> out;
+  std::set<int> servo_ids;
+  std::set<int> used;
+  for (const PlantJoint& j : joints) {
+    const std::string name = j.joint_name.empty() ? default_joint_name(j.servo_id) : j.joint_name;
+    if (!servo_ids.insert(j.servo_id).second) {
+      throw PhysicsConfigError("servo ID " + std::to_string(static_cast<int>(j.servo_id)) +
+                               " appears twice on the bus");
+    }
+    const int jid = mj_name2id(&m, mjOBJ_JOINT, name.c_str());
+    if (jid < 0) {
+      throw PhysicsConfigError("MJCF has no joint \"" + name + "\" for servo " +
+                               std::to_string(static_cast<int>(j.servo_id)));
+    }
+    if (m.jnt_type[jid] != mjJNT_HINGE) {
+      throw PhysicsConfigError("joint \"" + name + "\" for servo " + std::to_string(static_cast<int>(j.servo_id)) +
+                               " is not a hinge; a servo can only drive a hinge");
+    }
+    if (!used.insert(jid).second) {
+      throw PhysicsConfigError("joint \"" + name + "\" is mapped to two servos");
+    }
+    out.push_back(jid);
+  }
+  for (int jid = 0; jid < m.njnt; ++jid) {
+    const char* raw = mj_id2name(&m, mjOBJ_JOINT, jid);
+    if (raw == nullptr) continue;
+    const std::string_view name(raw);
+    if (name.substr(0, 4) != "lss_" || used.count(jid) != 0) continue;
+    const std::string_view digits = name.substr(4);
+    int id = -1;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), id);
+    if (ec != std::errc() || end != digits.data() + digits.size() || id < 0 || id > 253) {
+      throw PhysicsConfigError("joint \"" + std::string(name) +
+                               "\" looks like a servo joint but lss_<id> needs an ID 0..253");
+    }
+    throw PhysicsConfigError("joint \"" + std::string(name) + "\" has no servo " + std::to_string(id) +
+                             " on the bus (add the servo or rename the joint)");
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- the plant
+
+struct MujocoPlant::Slot {
+  const ServoModel* model = nullptr;
+  int joint = -1;
+  int dof = -1;
+  int qpos_adr = -1;
+  // The MJCF's own joint properties; the servo's gearbox adds to them.
+  double base_damping = 0.0;
+  double base_frictionloss = 0.0;
+  // Constants of the motor, cached from the model.
+  double ke = 0.0;
+  double eta_ke = 0.0;
+  double passive_damping = 0.0;  ///< MJCF damping + Kv
+  double duty_limit = 0.0;
+  // Inputs.
+  DriveCommand cmd;
+  bool powered = true;
+  bool blocked = false;
+  double external_torque_nm = 0.0;
+  double extra_heat_w = 0.0;
+  // State of the current step.
+  bool driving = false;
+  double duty = 0.0;
+  double resistance_ohm = 0.0;
+  double volts = 0.0;
+  double motor_torque_nm = 0.0;
+  double winding_c = 25.0;
+  double case_c = 25.0;
+  JointReading reading;
+};
+
+MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table) {
+  install_mujoco_warning_handler();
+  if (config.period_us <= 0 || config.period_us > 100'000) {
+    throw PhysicsConfigError("physics period " + std::to_string(config.period_us) + " us outside 1..100000");
+  }
+  period_us_ = config.period_us;
+  supply_v_ = static_cast<double>(config.supply_mv) / 1000.0;
+  supply_resistance_ohm_ = config.supply_resistance_ohm.value_or(table.bus().supply_resistance_ohm);
+  if (!(supply_resistance_ohm_ >= 0.0) || !std::isfinite(supply_resistance_ohm_)) {
+    throw PhysicsConfigError("supply resistance must be a finite value >= 0");
+  }
+  ambient_c_ = static_cast<double>(config.ambient_dc) / 10.0;
+
+  std::vector<const ServoModel*> models;
+  for (const PlantJoint& j : config.joints) models.push_back(&table.get(j.model));
+
+  if (!config.mjcf_text.empty()) {
+    m_ = load_mjcf_text(config.mjcf_text, "(text)");
+  } else if (!config.mjcf_path.empty()) {
+    m_ = load_mjcf_file(config.mjcf_path);
+  } else {
+    m_ = load_mjcf_text(generate_bus_mjcf(config.joints, table.bus(), config.period_us), "(generated)");
+  }
+  // One fixed period; the back-EMF damping needs the Euler step (implicit in damping).
+  m_->opt.timestep = static_cast<double>(period_us_) * 1e-6;
+  m_->opt.integrator = mjINT_EULER;
+
+  const std::vector<int> bound = bind_joints(*m_, config.joints);
+  slots_.resize(config.joints.size());
+  for (std::size_t i = 0; i < slots_.size(); ++i) {
+    Slot& s = slots_[i];
+    s.model = models[i];
+    s.joint = bound[i];
+    s.dof = m_->jnt_dofadr[s.joint];
+    s.qpos_adr = m_->jnt_qposadr[s.joint];
+    s.base_damping = m_->dof_damping[s.dof];
+    s.base_frictionloss = m_->dof_frictionloss[s.dof];
+    s.ke = s.model->ke_v_s_rad;
+    s.eta_ke = s.model->kt_nm_a();
+    s.passive_damping = s.base_damping + s.model->viscous_friction_nm_s_rad;
+    s.duty_limit = s.model->duty_limit;
+    m_->dof_frictionloss[s.dof] = s.base_frictionloss + s.model->coulomb_friction_nm;
+    m_->dof_armature[s.dof] += s.model->armature_kg_m2;
+    m_->dof_damping[s.dof] = s.passive_damping;
+    s.winding_c = ambient_c_;
+    s.case_c = ambient_c_;
+  }
+  d_.reset(mj_makeData(m_.get()));
+  if (!d_) throw PhysicsConfigError("MuJoCo could not allocate the world's data");
+  // Constants that depend on armature (constraint regularisation) follow the edits above.
+  mj_setConst(m_.get(), d_.get());
+  mj_forward(m_.get(), d_.get());
+  for (Slot& s : slots_) {
+    s.reading.position_rad = d_->qpos[s.qpos_adr];
+    s.reading.winding_temp_c = s.winding_c;
+    s.reading.case_temp_c = s.case_c;
+    s.reading.bus_voltage_v = supply_v_;
+  }
+}
+
+MujocoPlant::~MujocoPlant() = default;
+
+std::size_t MujocoPlant::joint_count() const { return slots_.size(); }
+
+void MujocoPlant::command(std::size_t joint, const DriveCommand& cmd) { slots_.at(joint).cmd = cmd; }
+
+void MujocoPlant::step() {
+  mjModel* m = m_.get();
+  mjData* d = d_.get();
+  const double dt = m->opt.timestep;
+  // The supply sags under the bus current of the previous step.
+  const double v_bus = std::max(0.0, supply_v_ - supply_resistance_ohm_ * last_bus_current_a_);
+
+  for (Slot& s : slots_) {
+    s.driving = s.powered && s.cmd.bridge_enabled;
+    const double duty = std::isfinite(s.cmd.duty) ? s.cmd.duty : 0.0;
+    s.duty = s.driving ? std::clamp(duty, -s.duty_limit, s.duty_limit) : 0.0;
+    s.volts = s.powered ? v_bus : 0.0;
+    s.resistance_ohm = std::max(s.model->resistance_ohm(s.winding_c), kMinResistanceFraction * s.model->r25_ohm);
+    double damping = s.passive_damping;
+    double drive_torque = 0.0;
+    if (s.driving) {
+      // Torque = η·Ke·(u·V − Ke·ω)/R: the u·V part is applied, the −Ke·ω part is damping.
+      drive_torque = s.eta_ke * s.duty * v_bus / s.resistance_ohm;
+      damping += s.eta_ke * s.ke / s.resistance_ohm;
+    }
+    if (s.blocked) damping = kLockDamping_nm_s_rad;
+    m->dof_damping[s.dof] = damping;
+    d->qfrc_applied[s.dof] = drive_torque + s.external_torque_nm;
+  }
+
+  mj_step(m, d);
+
+  double bus_current_a = 0.0;
+  for (Slot& s : slots_) {
+    const double omega = d->qvel[s.dof];
+    const double r = s.resistance_ohm;
+    const double current = s.driving ? (s.duty * s.volts - s.ke * omega) / r : 0.0;
+    const double supply_current = s.powered ? std::abs(s.duty * current) + s.model->idle_current_a : 0.0;
+    s.motor_torque_nm = s.eta_ke * current;
+    // Two thermal nodes, explicit Euler (τ ≥ seconds ≫ the period).
+    const double copper_w = current * current * r;
+    const double winding_to_case_w = (s.winding_c - s.case_c) / s.model->r_wc_k_w;
+    const double case_to_ambient_w = (s.case_c - ambient_c_) / s.model->r_ca_k_w;
+    s.winding_c += dt * (copper_w - winding_to_case_w) / s.model->c_w_j_k;
+    s.case_c += dt * (winding_to_case_w - case_to_ambient_w + s.extra_heat_w) / s.model->c_c_j_k;
+
+    JointReading& out = s.reading;
+    out.position_rad = d->qpos[s.qpos_adr];
+    out.velocity_rad_s = omega;
+    out.motor_current_a = current;
+    out.supply_current_a = supply_current;
+    out.bus_voltage_v = s.volts;
+    out.winding_temp_c = s.winding_c;
+    out.case_temp_c = s.case_c;
+    out.duty_applied = s.duty;
+    bus_current_a += supply_current;
+  }
+  last_bus_current_a_ = bus_current_a;
+}
+
+const JointReading& MujocoPlant::reading(std::size_t joint) const { return slots_.at(joint).reading; }
+
+void MujocoPlant::set_powered(std::size_t joint, bool powered) {
+  Slot& s = slots_.at(joint);
+  s.powered = powered;
+  if (!powered) {
+    s.reading.motor_current_a = 0.0;
+    s.reading.supply_current_a = 0.0;
+    s.reading.bus_voltage_v = 0.0;
+    s.reading.duty_applied = 0.0;
+  }
+}
+
+void MujocoPlant::set_supply_mv(std::int32_t supply_mv) { supply_v_ = std::max(0.0, supply_mv / 1000.0); }
+
+void MujocoPlant::set_ambient_dc(std::int32_t ambient_dc) { ambient_c_ = ambient_dc / 10.0; }
+
+void MujocoPlant::set_external_torque_mnm(std::size_t joint, double torque_mnm) {
+  slots_.at(joint).external_torque_nm = std::isfinite(torque_mnm) ? torque_mnm / 1000.0 : 0.0;
+}
+
+void MujocoPlant::set_blocked(std::size_t joint, bool blocked) { slots_.at(joint).blocked = blocked; }
+
+void MujocoPlant::set_extra_heat_w(std::size_t joint, double watts) {
+  slots_.at(joint).extra_heat_w = std::isfinite(watts) ? watts : 0.0;
+}
+
+const ServoModel& MujocoPlant::servo_model(std::size_t joint) const { return *slots_.at(joint).model; }
+
+double MujocoPlant::motor_torque_nm(std::size_t joint) const { return slots_.at(joint).motor_torque_nm; }
+
+void MujocoPlant::set_position_rad(std::size_t joint, double position_rad) {
+  Slot& s = slots_.at(joint);
+  d_->qpos[s.qpos_adr] = position_rad;
+  d_->qvel[s.dof] = 0.0;
+  mj_forward(m_.get(), d_.get());
+  s.reading.position_rad = position_rad;
+  s.reading.velocity_rad_s = 0.0;
+}
+
+void MujocoPlant::set_temperatures_c(std::size_t joint, double winding_c, double case_c) {
+  Slot& s = slots_.at(joint);
+  s.winding_c = winding_c;
+  s.case_c = case_c;
+  s.reading.winding_temp_c = winding_c;
+  s.reading.case_temp_c = case_c;
+}
+
+void MujocoPlant::set_supply_resistance_ohm(double ohm) {
+  if (std::isfinite(ohm) && ohm >= 0.0) supply_resistance_ohm_ = ohm;
+}
+
+std::string MujocoPlant::joint_name(std::size_t joint) const {
+  const char* name = mj_id2name(m_.get(), mjOBJ_JOINT, slots_.at(joint).joint);
+  return name != nullptr ? name : "";
+}
+
+}  // namespace lss::physics
