@@ -1,0 +1,118 @@
+// The daemon's options: one struct, filled from built-in defaults, then the TOML
+// file (--config), then the command line (the CLI wins). The run function takes
+// the finished struct. Every invalid value is reported as one ConfigError line
+// that names the key and the value; main turns it into exit status 2.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "emulator/servo/eeprom.hpp"
+
+namespace lss::daemon {
+
+/// A configuration mistake of the user: the message names the key and the value.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Which plant drives the joints.
+enum class PhysicsKind : std::uint8_t { Mujoco, Kinematic };
+/// Host-visible timing (mirrors bus::Timing; kept here so options stay independent of the bus).
+enum class TimingMode : std::uint8_t { Real, Fast };
+
+/// What a servo's horn carries (the physics layer turns it into MuJoCo bodies).
+struct LoadOptions {
+  double inertia_g_cm2 = 0.0;  ///< extra inertia on the output shaft
+  double torque_mnm = 0.0;     ///< constant external torque on the joint
+};
+
+/// One servo of a bus, as the config file may refine it.
+struct ServoOptions {
+  std::uint8_t id = 0;                    ///< factory ID (the EEPROM may say otherwise later)
+  std::string model;                      ///< empty: the bus's model
+  std::optional<std::uint32_t> serial;    ///< empty: derived from bus and ID (stable)
+  servo::EepromImage eeprom;              ///< initial EEPROM values of a factory-fresh servo
+  std::optional<LoadOptions> load;        ///< empty: the bus's load
+};
+
+/// One bus: its endpoints, its servos and its physical surroundings.
+struct BusOptions {
+  std::string name = "bus0";              ///< also the state subdirectory
+  std::string pty = "/tmp/ttyLSS0";       ///< empty: no pty
+  std::string tcp;                        ///< "HOST:PORT"; empty: no TCP endpoint
+  std::uint32_t baud = 115200;            ///< factory baud of every servo
+  std::string model = "LSS-ST1";          ///< default model of its servos
+  std::vector<std::uint8_t> ids = {0, 1, 2, 3, 4, 5};
+  std::string mjcf;                       ///< empty: generated model
+  std::int32_t supply_mv = 12000;         ///< supply voltage at no load
+  std::int32_t ambient_dc = 250;          ///< ambient temperature, 0.1 °C
+  LoadOptions load;                       ///< default horn load of its servos
+  std::vector<ServoOptions> servos;       ///< one per ID, in ID order (filled by finalize)
+};
+
+/// Everything the daemon needs to run.
+struct Options {
+  std::string config_file;                ///< empty: embedded default
+  std::string control;                    ///< HTTP control API "HOST:PORT"; empty: off
+  std::string scenario;                   ///< scenario TOML; empty: none
+  std::string state_dir;                  ///< EEPROM files (per-bus subdirectory); see default_state_dir()
+  std::uint64_t seed = kDefaultSeed;      ///< seed of every random choice
+  bool allow_remote = false;              ///< permit non-loopback listen addresses
+  std::string log_level = "info";
+  bool list_commands = false;
+  TimingMode timing = TimingMode::Real;
+  double boot_delay_s = 1.25;
+  PhysicsKind physics = PhysicsKind::Mujoco;
+  std::vector<BusOptions> buses = {BusOptions{}};
+
+  /// The documented fixed default seed.
+  static constexpr std::uint64_t kDefaultSeed = 0x4C5353;  // "LSS"
+};
+
+/// Bauds a servo accepts: the protocol page's list plus firmware 370's 750000 and 921600.
+bool supported_baud(std::uint32_t baud);
+/// "9600, 19200, ..." for messages and --help.
+std::string supported_bauds_text();
+/// Known model names.
+bool known_model(std::string_view model);
+
+/// Parses an ID list such as "0-5,10" (IDs 0..253, no duplicates). Throws ConfigError naming `key`.
+std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key);
+
+/// A listen address "HOST:PORT" checked and split. HOST: an IP literal
+/// (IPv6 in brackets) or "localhost". Throws ConfigError naming `key`.
+struct ListenAddress {
+  std::string host;  ///< IP literal
+  std::uint16_t port = 0;
+  bool loopback = false;
+};
+ListenAddress parse_listen_address(std::string_view text, std::string_view key, bool allow_remote);
+
+/// $XDG_STATE_HOME/lss-emu, else $HOME/.local/state/lss-emu, else /tmp/lss-emu-state.
+std::string default_state_dir();
+
+/// Reads a TOML config file into `opts` (on top of what is there). Throws ConfigError.
+void load_config_file(const std::string& path, Options& opts);
+/// Same, from TOML text (`origin` names it in messages).
+void load_config_text(std::string_view text, std::string_view origin, Options& opts);
+
+/// Checks everything that can be checked before starting, fills BusOptions::servos
+/// (one entry per ID, refined by the file) and defaults. Throws ConfigError.
+void finalize(Options& opts);
+
+/// The outcome of parsing a command line.
+struct CommandLine {
+  std::optional<int> exit_code;  ///< set: exit now with this status (help printed, or error reported)
+  Options options;
+};
+/// Parses argv: defaults, then --config's file, then the other options, then finalize().
+/// Prints --help / errors itself (errors: one line on stderr, exit code 2).
+CommandLine parse_command_line(int argc, const char* const* argv);
+
+}  // namespace lss::daemon

@@ -1,0 +1,2 @@
+# tests/daemon: options, TOML config and validation (no I/O beyond temp files).
+lss_add_unit_test(daemon_options_test SOURCES options_test.cpp LIBS lss_daemon_options)

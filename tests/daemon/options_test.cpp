@@ -1,0 +1,278 @@
+// Unit tests of the daemon's options: ID lists, addresses, the TOML loader, the
+// command line and its precedence over the file, and the one-line errors.
+#include "emulator/daemon/options.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace lss::daemon {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+Options from_toml(std::string_view text) {
+  Options o;
+  load_config_text(text, "test.toml", o);
+  finalize(o);
+  return o;
+}
+
+// Runs parse_command_line on a vector of arguments (argv[0] added).
+CommandLine cli(std::vector<std::string> args) {
+  std::vector<const char*> argv{"lss-emu"};
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return parse_command_line(static_cast<int>(argv.size()), argv.data());
+}
+
+TEST(IdList, RangesAndSingles) {
+  EXPECT_EQ(parse_id_list("0-5,10", "k"), (std::vector<std::uint8_t>{0, 1, 2, 3, 4, 5, 10}));
+  EXPECT_EQ(parse_id_list(" 7 ", "k"), (std::vector<std::uint8_t>{7}));
+  EXPECT_EQ(parse_id_list("10,2", "k"), (std::vector<std::uint8_t>{2, 10}));
+  EXPECT_EQ(parse_id_list("0-250", "k").size(), 251u);
+}
+
+struct BadIdCase {
+  const char* text;
+  const char* fragment;
+};
+class BadIdList : public ::testing::TestWithParam<BadIdCase> {};
+TEST_P(BadIdList, NamesKeyAndValue) {
+  std::string e = error_of([] { parse_id_list(GetParam().text, "--servos"); });
+  EXPECT_NE(e.find("--servos"), std::string::npos) << e;
+  EXPECT_NE(e.find(GetParam().text), std::string::npos) << e;
+  EXPECT_NE(e.find(GetParam().fragment), std::string::npos) << e;
+}
+INSTANTIATE_TEST_SUITE_P(Cases, BadIdList,
+                         ::testing::Values(BadIdCase{"", "expected IDs"}, BadIdCase{"5-2", "bad range"},
+                                           BadIdCase{"0-254", "bad range"}, BadIdCase{"a", "bad part"},
+                                           BadIdCase{"1,,2", "bad part"}, BadIdCase{"1,1", "listed twice"},
+                                           BadIdCase{"-3", "bad part"}, BadIdCase{"300", "bad range"}));
+
+TEST(ListenAddress, LoopbackAndRemote) {
+  auto a = parse_listen_address("127.0.0.1:0", "--tcp", false);
+  EXPECT_EQ(a.host, "127.0.0.1");
+  EXPECT_EQ(a.port, 0);
+  EXPECT_TRUE(a.loopback);
+  EXPECT_EQ(parse_listen_address("localhost:8080", "--tcp", false).port, 8080);
+  EXPECT_EQ(parse_listen_address("[::1]:9", "--tcp", false).host, "::1");
+  EXPECT_NE(error_of([] { parse_listen_address("0.0.0.0:1", "--tcp", false); }).find("--allow-remote"),
+            std::string::npos);
+  EXPECT_FALSE(parse_listen_address("0.0.0.0:1", "--tcp", true).loopback);
+  EXPECT_NE(error_of([] { parse_listen_address("127.0.0.1", "--tcp", false); }).find("HOST:PORT"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_listen_address("127.0.0.1:70000", "--tcp", false); }).find("port"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_listen_address("example.org:1", "--tcp", true); }).find("IP address"),
+            std::string::npos);
+}
+
+TEST(Defaults, EmbeddedBus) {
+  Options o;
+  finalize(o);
+  ASSERT_EQ(o.buses.size(), 1u);
+  const auto& b = o.buses[0];
+  EXPECT_EQ(b.pty, "/tmp/ttyLSS0");
+  EXPECT_EQ(b.baud, 115200u);
+  ASSERT_EQ(b.servos.size(), 6u);
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(b.servos[i].id, i);
+    EXPECT_EQ(b.servos[i].model, "LSS-ST1");
+    EXPECT_TRUE(b.servos[i].serial.has_value());
+  }
+  EXPECT_EQ(o.seed, Options::kDefaultSeed);
+  EXPECT_FALSE(o.state_dir.empty());
+  EXPECT_DOUBLE_EQ(o.boot_delay_s, 1.25);
+}
+
+TEST(Baud, SupportedList) {
+  for (std::uint32_t b : {9600u, 19200u, 38400u, 57600u, 115200u, 230400u, 250000u, 460800u, 500000u, 750000u,
+                          921600u})
+    EXPECT_TRUE(supported_baud(b)) << b;
+  for (std::uint32_t b : {0u, 1200u, 100000u, 1000000u}) EXPECT_FALSE(supported_baud(b)) << b;
+}
+
+TEST(Toml, SingleBusAtTopLevel) {
+  auto o = from_toml(R"(
+log_level = "debug"
+timing = "fast"
+boot_delay = 0
+seed = 7
+pty = "/tmp/x/ttyA"
+tcp = "127.0.0.1:0"
+baud = 500000
+model = "LSS-HT1"
+servos = "1-3"
+supply_mv = 11100
+[[servo]]
+id = 2
+model = "LSS-HS1"
+eeprom = { origin_ddeg = 100 }
+load = { inertia_g_cm2 = 50.0 }
+)");
+  EXPECT_EQ(o.log_level, "debug");
+  EXPECT_EQ(o.timing, TimingMode::Fast);
+  EXPECT_EQ(o.boot_delay_s, 0.0);
+  EXPECT_EQ(o.seed, 7u);
+  ASSERT_EQ(o.buses.size(), 1u);
+  const auto& b = o.buses[0];
+  EXPECT_EQ(b.pty, "/tmp/x/ttyA");
+  EXPECT_EQ(b.baud, 500000u);
+  EXPECT_EQ(b.supply_mv, 11100);
+  ASSERT_EQ(b.servos.size(), 3u);
+  EXPECT_EQ(b.servos[0].model, "LSS-HT1");
+  EXPECT_EQ(b.servos[1].model, "LSS-HS1");
+  EXPECT_EQ(b.servos[1].eeprom.at("origin_ddeg"), 100);
+  EXPECT_DOUBLE_EQ(b.servos[1].load->inertia_g_cm2, 50.0);
+  EXPECT_DOUBLE_EQ(b.servos[0].load->inertia_g_cm2, 0.0);
+}
+
+TEST(Toml, SeveralBusesInheritTopLevel) {
+  auto o = from_toml(R"(
+baud = 230400
+[[bus]]
+name = "arm"
+servos = [0, 1]
+[[bus]]
+tcp = "127.0.0.1:0"
+pty = ""
+[[bus.servo]]
+id = 9
+)");
+  ASSERT_EQ(o.buses.size(), 2u);
+  EXPECT_EQ(o.buses[0].name, "arm");
+  EXPECT_EQ(o.buses[0].pty, "/tmp/ttyLSS0");
+  EXPECT_EQ(o.buses[0].baud, 230400u);
+  EXPECT_EQ(o.buses[0].servos.size(), 2u);
+  EXPECT_EQ(o.buses[1].name, "bus1");
+  EXPECT_EQ(o.buses[1].pty, "");
+  ASSERT_EQ(o.buses[1].servos.size(), 1u);  // servo entries alone define the IDs
+  EXPECT_EQ(o.buses[1].servos[0].id, 9);
+  EXPECT_EQ(o.buses[1].baud, 230400u);
+}
+
+struct BadTomlCase {
+  const char* text;
+  const char* key;
+  const char* fragment;
+};
+class BadToml : public ::testing::TestWithParam<BadTomlCase> {};
+TEST_P(BadToml, OneLineNamingKey) {
+  std::string e = error_of([] { from_toml(GetParam().text); });
+  EXPECT_NE(e.find("test.toml"), std::string::npos) << e;
+  EXPECT_NE(e.find(GetParam().key), std::string::npos) << e;
+  EXPECT_NE(e.find(GetParam().fragment), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+}
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadToml,
+    ::testing::Values(BadTomlCase{"colour = 1", "colour", "unknown key"},
+                      BadTomlCase{"baud = 1234", "baud = 1234", "unsupported baud"},
+                      BadTomlCase{"baud = \"fast\"", "baud", "expected an integer"},
+                      BadTomlCase{"servos = \"0-300\"", "servos", "bad range"},
+                      BadTomlCase{"model = \"LSS-XX\"", "model", "unknown model"},
+                      BadTomlCase{"timing = \"slow\"", "timing", "real or fast"},
+                      BadTomlCase{"boot_delay = -1", "boot_delay", "seconds"},
+                      BadTomlCase{"[[bus]]\nspeed = 3", "bus[0].speed", "unknown key"},
+                      BadTomlCase{"[[servo]]\nmodel = \"LSS-ST1\"", "servo[0].id", "needs an id"},
+                      BadTomlCase{"servos = \"1-2\"\n[[servo]]\nid = 5", "servo.id = 5", "not in"},
+                      BadTomlCase{"[[servo]]\nid = 1\ncolour = 2", "servo[0].colour", "unknown key"},
+                      BadTomlCase{"load = { mass = 1 }", "load.mass", "unknown key"},
+                      BadTomlCase{"this is not toml", "test.toml:1", "invalid TOML"},
+                      BadTomlCase{"log_level = \"loud\"", "log_level", "expected one of"}));
+
+TEST(Finalize, Conflicts) {
+  EXPECT_NE(error_of([] { from_toml("[[bus]]\nname=\"a\"\n[[bus]]\nname=\"a\"\n"); }).find("two buses"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("pty = \"/tmp/same\"\n[[bus]]\n[[bus]]\n"); }).find("two buses use this pty"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("pty = \"\"\n"); }).find("no endpoint"), std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("tcp = \"10.1.2.3:5\"\n"); }).find("--allow-remote"), std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("name = \"a/b\"\n"); }).find("name"), std::string::npos);
+}
+
+class TempFile {
+ public:
+  explicit TempFile(const std::string& text) {
+    path_ = std::filesystem::temp_directory_path() / ("lss-options-test-" + std::to_string(::getpid()) + ".toml");
+    std::ofstream(path_) << text;
+  }
+  ~TempFile() { std::filesystem::remove(path_); }
+  std::string path() const { return path_.string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(CommandLine, CliWinsOverFile) {
+  TempFile f("baud = 230400\nservos = \"0-9\"\ntiming = \"fast\"\n[[servo]]\nid = 8\nmodel = \"LSS-HS1\"\n");
+  auto r = cli({"--config", f.path(), "--baud", "9600", "--servos", "1,8", "--pty", "/tmp/p", "--timing", "real",
+                "--state-dir", "/tmp/s"});
+  ASSERT_FALSE(r.exit_code.has_value());
+  const auto& b = r.options.buses[0];
+  EXPECT_EQ(b.baud, 9600u);
+  ASSERT_EQ(b.servos.size(), 2u);
+  EXPECT_EQ(b.servos[1].id, 8);
+  EXPECT_EQ(b.servos[1].model, "LSS-HS1");
+  EXPECT_EQ(b.pty, "/tmp/p");
+  EXPECT_EQ(r.options.timing, TimingMode::Real);
+  EXPECT_EQ(r.options.state_dir, "/tmp/s");
+}
+
+TEST(CommandLine, FileValuesKeptWhenCliSilent) {
+  TempFile f("baud = 230400\n");
+  auto r = cli({"--config", f.path()});
+  ASSERT_FALSE(r.exit_code.has_value());
+  EXPECT_EQ(r.options.buses[0].baud, 230400u);
+}
+
+TEST(CommandLine, ErrorsExitTwo) {
+  for (const auto& args : std::vector<std::vector<std::string>>{{"--baud", "1234"},
+                                                                {"--baud", "fast"},
+                                                                {"--servos", "1-"},
+                                                                {"--config", "/nonexistent/x.toml"},
+                                                                {"--tcp", "0.0.0.0:0"},
+                                                                {"--tcp", "nohost"},
+                                                                {"--control", "1.2.3.4:80"},
+                                                                {"--timing", "slow"},
+                                                                {"--log-level", "loud"},
+                                                                {"--boot-delay", "x"},
+                                                                {"--seed", "-1"},
+                                                                {"--no-such-option"},
+                                                                {"--physics", "rigid"}}) {
+    auto r = cli(args);
+    ASSERT_TRUE(r.exit_code.has_value()) << args[0];
+    EXPECT_EQ(*r.exit_code, 2) << args[0];
+  }
+}
+
+TEST(CommandLine, AllowRemoteAcceptsAnyAddress) {
+  auto r = cli({"--tcp", "0.0.0.0:0", "--allow-remote"});
+  EXPECT_FALSE(r.exit_code.has_value());
+}
+
+TEST(CommandLine, HelpExitsZero) {
+  auto r = cli({"--help"});
+  ASSERT_TRUE(r.exit_code.has_value());
+  EXPECT_EQ(*r.exit_code, 0);
+}
+
+TEST(CommandLine, ListCommandsSkipsValidation) {
+  auto r = cli({"--list-commands", "--pty", ""});
+  EXPECT_FALSE(r.exit_code.has_value());
+  EXPECT_TRUE(r.options.list_commands);
+}
+
+}  // namespace
+}  // namespace lss::daemon
