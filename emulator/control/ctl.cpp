@@ -1,0 +1,322 @@
+// The `lss-emu ctl` client (see ctl.hpp and docs/control-api.md "Command-line client").
+#include "emulator/control/ctl.hpp"
+
+#include "emulator/io/asio.hpp"
+
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "emulator/control/json.hpp"
+#include "emulator/control/server.hpp"
+
+namespace lss::control {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = boost::asio::ip::tcp;
+
+/// Prints rows as aligned columns; the first row is the header.
+void print_table(std::ostream& out, const std::vector<std::vector<std::string>>& rows) {
+  std::vector<std::size_t> width;
+  for (const auto& r : rows)
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (width.size() <= i) width.push_back(0);
+      width[i] = std::max(width[i], r[i].size());
+    }
+  for (const auto& r : rows) {
+    std::string line;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      line += r[i];
+      if (i + 1 < r.size()) line += std::string(width[i] - r[i].size() + 2, ' ');
+    }
+    out << line << '\n';
+  }
+}
+
+std::string text_of(const Json& v) {
+  if (v.is_null()) return "-";
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  return dump(v);
+}
+
+std::vector<std::string> servo_header() {
+  return {"ID", "MODEL", "POWER", "STATUS", "SAFE", "POS_DDEG", "TARGET_DDEG", "VEL_DDEG_S", "CURRENT_MA", "VOLTAGE_MV", "TEMP_DC", "LED"};
+}
+std::vector<std::string> servo_row(const Json& s) {
+  return {text_of(s.value("id", Json())),          text_of(s.value("model", Json())),
+          text_of(s.value("power_state", Json())), text_of(s.value("status", Json())),
+          text_of(s.value("safe_mode_reason", Json())), text_of(s.value("position_ddeg", Json())),
+          text_of(s.value("target_ddeg", Json())),  text_of(s.value("velocity_ddeg_s", Json())),
+          text_of(s.value("current_ma", Json())),   text_of(s.value("voltage_mv", Json())),
+          text_of(s.value("temperature_dc", Json())), text_of(s.value("led", Json()))};
+}
+
+std::vector<std::string> fault_header() { return {"ID", "KIND", "SERVO", "PROBABILITY", "REMAINING_MS", "PARAMS"}; }
+std::vector<std::string> fault_row(const Json& f) {
+  static const std::vector<std::string> common = {"id", "kind", "servo", "probability", "duration_ms", "added_us", "expires_us", "remaining_ms"};
+  std::string params;
+  for (auto it = f.begin(); it != f.end(); ++it) {
+    if (std::find(common.begin(), common.end(), it.key()) != common.end()) continue;
+    params += (params.empty() ? "" : " ") + it.key() + "=" + text_of(it.value());
+  }
+  return {text_of(f.value("id", Json())), text_of(f.value("kind", Json())), f.value("servo", Json()).is_null() ? "bus" : text_of(f["servo"]),
+          text_of(f.value("probability", Json())), f.value("remaining_ms", Json()).is_null() ? "until removed" : text_of(f["remaining_ms"]),
+          params.empty() ? "-" : params};
+}
+
+void print_object(std::ostream& out, const Json& j, const std::string& indent = "") {
+  std::vector<std::vector<std::string>> rows;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it.value().is_object()) continue;
+    rows.push_back({indent + it.key(), text_of(it.value())});
+  }
+  print_table(out, rows);
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!it.value().is_object()) continue;
+    out << indent << it.key() << ":\n";
+    print_object(out, it.value(), indent + "  ");
+  }
+}
+
+/// A --param k=v value: a number when it reads as one, else a string.
+Json param_value(const std::string& text) {
+  Json j = Json::parse(text, nullptr, false);
+  if (!j.is_discarded() && j.is_number()) return j;
+  return text;
+}
+
+std::string strip_url(std::string url) {
+  if (url.rfind("http://", 0) == 0) url = url.substr(7);
+  while (!url.empty() && url.back() == '/') url.pop_back();
+  return url;
+}
+
+}  // namespace
+
+HttpReply http_request(const std::string& url, const std::string& method, const std::string& path,
+                       const std::string& body, std::uint32_t timeout_ms) {
+  std::string hostport = strip_url(url);
+  if (hostport.find('/') != std::string::npos) throw std::runtime_error("control URL must be http://HOST:PORT, got '" + url + "'");
+  auto [host, port] = parse_host_port(hostport);
+  boost::asio::io_context io;
+  tcp::resolver resolver(io);
+  beast::tcp_stream stream(io);
+  beast::error_code ec;
+  auto results = resolver.resolve(host, std::to_string(port), ec);
+  if (ec) throw std::runtime_error("cannot resolve " + host + ": " + ec.message());
+  stream.expires_after(std::chrono::milliseconds(timeout_ms));
+  stream.connect(results, ec);
+  if (ec) throw std::runtime_error("cannot connect to " + url + ": " + ec.message());
+
+  http::request<http::string_body> req{http::string_to_verb(method), path, 11};
+  req.set(http::field::host, host);
+  req.set(http::field::user_agent, "lss-emu-ctl");
+  if (!body.empty()) {
+    req.set(http::field::content_type, "application/json");
+    req.body() = body;
+  }
+  req.prepare_payload();
+  http::write(stream, req, ec);
+  if (ec) throw std::runtime_error("sending to " + url + ": " + ec.message());
+  beast::flat_buffer buffer;
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(64 * 1024 * 1024);
+  http::read(stream, buffer, parser, ec);
+  if (ec) throw std::runtime_error("reading the answer of " + url + ": " + ec.message());
+  stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+  return {parser.get().result_int(), parser.get().body()};
+}
+
+int run_ctl(int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  if (!args.empty() && args.front() == "ctl" && argc > 0 && std::string(argv[0]) != "ctl") args.erase(args.begin());
+  std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
+
+  CLI::App app{"lss-emu ctl: drive a running lss-emu through its control API", "lss-emu ctl"};
+  app.require_subcommand(1);
+  const char* env_url = std::getenv("LSS_EMU_CONTROL");
+  std::string url = env_url ? env_url : "";
+  std::string bus;
+  bool json_out = false;
+  std::uint32_t timeout_ms = 5000;
+  app.add_option("--control,-c", url, "control URL, e.g. http://127.0.0.1:7070 (default: $LSS_EMU_CONTROL)");
+  app.add_option("--bus", bus, "bus name when the daemon runs several (default: the first)");
+  app.add_flag("--json", json_out, "print the API's JSON instead of a table");
+  app.add_option("--timeout-ms", timeout_ms, "give up after this long")->check(CLI::Range(1u, 600000u));
+
+  std::string method = "GET", path, body;
+  enum class Show { Servos, Servo, Faults, Fault, Object, Removed } show = Show::Object;
+
+  auto* servos = app.add_subcommand("servos", "every servo's state");
+  auto* servo = app.add_subcommand("servo", "one servo's full state (session and EEPROM too)");
+  int servo_id = 0;
+  servo->add_option("ID", servo_id, "servo ID")->required()->check(CLI::Range(0, 253));
+
+  auto* power = app.add_subcommand("power", "power a servo off, on, or cycle it (boot silence, session lost)");
+  std::string power_action;
+  int power_id = 0;
+  power->add_option("ACTION", power_action, "off, on or cycle")->required()->check(CLI::IsMember({"off", "on", "cycle"}));
+  power->add_option("ID", power_id, "servo ID")->required()->check(CLI::Range(0, 253));
+
+  auto* env = app.add_subcommand("env", "show, or set, the supply voltage and ambient temperature");
+  std::optional<int> supply_mv, ambient_dc;
+  env->add_option("--supply-mv", supply_mv, "supply voltage, mV");
+  env->add_option("--ambient-dc", ambient_dc, "ambient temperature, tenths of °C");
+
+  auto* fault = app.add_subcommand("fault", "add, list, remove faults");
+  fault->require_subcommand(1);
+  auto* fault_add = fault->add_subcommand("add", "add a fault (kinds: lss-emu ctl kinds)");
+  std::string kind;
+  std::optional<int> fault_servo, duration_ms;
+  std::optional<double> probability;
+  std::vector<std::string> params;
+  fault_add->add_option("KIND", kind, "fault kind")->required();
+  fault_add->add_option("--servo", fault_servo, "target servo ID (default: the whole bus)");
+  fault_add->add_option("--probability", probability, "chance per reply/frame, 0..1 (default 1)");
+  fault_add->add_option("--duration-ms", duration_ms, "lifetime (default: until removed)");
+  fault_add->add_option("--param,-p", params, "a parameter of the kind, k=v (e.g. delay_ms=20)");
+  auto* fault_list = fault->add_subcommand("list", "active faults");
+  auto* fault_rm = fault->add_subcommand("rm", "remove one fault");
+  std::string fault_id;
+  fault_rm->add_option("ID", fault_id, "fault id (f1, ...)")->required();
+  auto* fault_clear = fault->add_subcommand("clear", "remove every fault");
+
+  auto* busc = app.add_subcommand("bus", "baud and wire counters");
+  auto* health = app.add_subcommand("health", "is the daemon up");
+  auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters (offline)");
+
+  try {
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  if (kinds->parsed()) {
+    std::vector<std::vector<std::string>> rows{{"KIND", "PARAMETERS", "WHAT"}};
+    for (const auto& k : fault_kinds()) {
+      std::string ps;
+      for (const auto& p : k.params) {
+        ps += (ps.empty() ? "" : ", ") + std::string(p.name);
+        if (p.default_value) ps += "=" + (p.integer ? std::to_string(static_cast<long long>(*p.default_value)) : std::to_string(*p.default_value));
+      }
+      if (k.needs_servo) ps += (ps.empty() ? "" : ", ") + std::string("needs --servo");
+      rows.push_back({std::string(k.name), ps.empty() ? "-" : ps, std::string(k.doc)});
+    }
+    print_table(std::cout, rows);
+    return 0;
+  }
+  if (url.empty()) {
+    std::cerr << "lss-emu ctl: give --control URL (the \"control\" field of the daemon's READY line) or set LSS_EMU_CONTROL\n";
+    return 2;
+  }
+
+  const std::string prefix = bus.empty() ? "/v1" : "/v1/buses/" + bus;
+  if (servos->parsed()) {
+    path = prefix + "/servos";
+    show = Show::Servos;
+  } else if (servo->parsed()) {
+    path = prefix + "/servos/" + std::to_string(servo_id);
+    show = Show::Servo;
+  } else if (power->parsed()) {
+    method = "POST";
+    path = prefix + "/servos/" + std::to_string(power_id) + "/power";
+    body = dump(Json{{"action", power_action}});
+    show = Show::Servo;
+  } else if (env->parsed()) {
+    path = prefix + "/environment";
+    if (supply_mv || ambient_dc) {
+      method = "PUT";
+      Json j = Json::object();
+      if (supply_mv) j["supply_mv"] = *supply_mv;
+      if (ambient_dc) j["ambient_dc"] = *ambient_dc;
+      body = dump(j);
+    }
+  } else if (fault_add->parsed()) {
+    method = "POST";
+    path = prefix + "/faults";
+    Json j = {{"kind", kind}};
+    if (fault_servo) j["servo"] = *fault_servo;
+    if (probability) j["probability"] = *probability;
+    if (duration_ms) j["duration_ms"] = *duration_ms;
+    for (const auto& p : params) {
+      auto eq = p.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        std::cerr << "lss-emu ctl: --param wants k=v, got '" << p << "'\n";
+        return 2;
+      }
+      j[p.substr(0, eq)] = param_value(p.substr(eq + 1));
+    }
+    body = dump(j);
+    show = Show::Fault;
+  } else if (fault_list->parsed()) {
+    path = prefix + "/faults";
+    show = Show::Faults;
+  } else if (fault_rm->parsed()) {
+    method = "DELETE";
+    path = prefix + "/faults/" + fault_id;
+    show = Show::Removed;
+  } else if (fault_clear->parsed()) {
+    method = "DELETE";
+    path = prefix + "/faults";
+    show = Show::Removed;
+  } else if (busc->parsed()) {
+    path = bus.empty() ? "/v1/bus" : "/v1/buses/" + bus;
+  } else if (health->parsed()) {
+    path = "/v1/health";
+  }
+
+  HttpReply reply;
+  try {
+    reply = http_request(url, method, path, body, timeout_ms);
+  } catch (const std::exception& e) {
+    std::cerr << "lss-emu ctl: " << e.what() << '\n';
+    return 3;
+  }
+  Json j = Json::parse(reply.body, nullptr, false);
+  if (reply.status >= 400 || j.is_discarded()) {
+    std::string msg = (!j.is_discarded() && j.is_object() && j.contains("error")) ? text_of(j["error"]) : reply.body;
+    std::cerr << "lss-emu ctl: " << method << ' ' << path << ": HTTP " << reply.status << ": " << msg << '\n';
+    return 1;
+  }
+  if (json_out) {
+    std::cout << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+    return 0;
+  }
+  switch (show) {
+    case Show::Servos: {
+      std::vector<std::vector<std::string>> rows{servo_header()};
+      for (const auto& s : j) rows.push_back(servo_row(s));
+      print_table(std::cout, rows);
+      break;
+    }
+    case Show::Faults: {
+      std::vector<std::vector<std::string>> rows{fault_header()};
+      for (const auto& f : j) rows.push_back(fault_row(f));
+      if (rows.size() == 1) std::cout << "no active faults\n";
+      else print_table(std::cout, rows);
+      break;
+    }
+    case Show::Fault:
+      print_table(std::cout, {fault_header(), fault_row(j)});
+      break;
+    case Show::Removed:
+      std::cout << "removed " << text_of(j.value("removed", Json())) << '\n';
+      break;
+    case Show::Servo:
+    case Show::Object:
+      print_object(std::cout, j);
+      break;
+  }
+  return 0;
+}
+
+}  // namespace lss::control

@@ -1,0 +1,84 @@
+// The JSON side of the control plane: servo state, faults, counters and the
+// environment to JSON, and request bodies (faults, power, environment) from
+// JSON, validated with errors that name the offending field. Pure: no I/O.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "emulator/bus/faults.hpp"
+#include "emulator/control/target.hpp"
+
+namespace lss::control {
+
+using Json = nlohmann::json;
+
+/// A request body the client got wrong: HTTP 400 {"error": what()}.
+/// `field` names the offending field ("" for the body as a whole).
+class RequestError : public std::runtime_error {
+ public:
+  RequestError(std::string field, const std::string& message)
+      : std::runtime_error(message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
+/// One parameter a fault kind takes (`delay_ms` of delay_reply, ...).
+struct FaultParamInfo {
+  std::string_view name;       ///< JSON / TOML field name
+  bool integer;                ///< integer field (else any number)
+  double min;                  ///< inclusive bounds
+  double max;
+  std::optional<double> default_value;  ///< nullopt: required
+  std::string_view unit_doc;   ///< one-line description for docs and ctl help
+};
+
+/// One fault kind of the API: its name and parameters.
+struct FaultKindInfo {
+  bus::FaultKind kind;
+  std::string_view name;       ///< "drop_reply", ...
+  bool needs_servo;            ///< a target servo is required (e.g. duplicate_id)
+  std::span<const FaultParamInfo> params;
+  std::string_view doc;        ///< one-line description
+};
+
+/// Every fault kind the API accepts, in FaultKind order.
+std::span<const FaultKindInfo> fault_kinds();
+/// The row of a kind by name, or nullptr.
+const FaultKindInfo* find_fault_kind(std::string_view name);
+/// The row of a kind.
+const FaultKindInfo& fault_kind_info(bus::FaultKind kind);
+
+/// Parses a JSON text (bounded nesting depth); throws RequestError on bad JSON.
+Json parse_body(std::string_view text);
+
+/// The body of POST /v1/faults (also a scenario's fault entry, `extra_fields`
+/// are further keys the caller allows and handles itself). Throws RequestError.
+bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_view> extra_fields = {});
+/// {"action": "off"|"on"|"cycle"}. Throws RequestError.
+PowerAction parse_power_action(const Json& body, std::string_view field = "action");
+/// {"supply_mv": n, "ambient_dc": n}, at least one. Throws RequestError.
+EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields = {});
+
+std::string_view power_action_name(PowerAction action);
+
+Json to_json(const ServoView& servo);
+Json to_json(const bus::ActiveFault& fault, TimeUs now_us);
+Json to_json(const bus::BusCounters& counters);
+Json to_json(const Environment& env);
+
+/// Serialises for the wire; invalid UTF-8 from clients is replaced, never thrown on.
+std::string dump(const Json& j);
+
+/// Printable, bounded form of untrusted text for a log line.
+std::string escape_for_log(std::string_view text, std::size_t max_len = 64);
+
+}  // namespace lss::control

@@ -1,0 +1,60 @@
+// The control API's HTTP/1.1 server: Boost.Beast on the daemon's io_context
+// (one thread, the bus's). It only moves bytes between sockets and Api::handle;
+// requests are bounded in size and time, connections in number.
+#pragma once
+
+#include <utility>  // before Asio: Boost 1.74 Asio in C++20 needs std::exchange declared
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+
+#include "emulator/control/api.hpp"
+
+namespace lss::control {
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 0;                 ///< 0: the OS picks one (see ControlServer::endpoint)
+  bool allow_remote = false;              ///< permit a non-loopback listen address
+  std::size_t max_body_bytes = 64 * 1024; ///< larger requests get 413
+  std::size_t max_connections = 64;       ///< further connections are closed at once
+  std::uint32_t request_timeout_ms = 30000;  ///< idle/slow clients are dropped after this
+};
+
+/// Parses "HOST:PORT" ("127.0.0.1:0", "[::1]:8080", "localhost:0"). Throws std::invalid_argument.
+std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text);
+
+class Session;
+
+/// The HTTP server of one daemon (serves every bus of its Api).
+class ControlServer {
+ public:
+  /// Binds and listens at once (throws std::runtime_error / std::invalid_argument
+  /// with a one-line message: bad address, non-loopback without allow_remote,
+  /// port in use). Serving starts with start().
+  ControlServer(boost::asio::io_context& io, Api& api, ServerOptions options);
+  ~ControlServer();
+  ControlServer(const ControlServer&) = delete;
+  ControlServer& operator=(const ControlServer&) = delete;
+
+  /// Starts accepting connections on the io_context.
+  void start();
+  /// Stops accepting and closes every open connection.
+  void stop();
+
+  /// The bound endpoint (the real port when 0 was asked).
+  boost::asio::ip::tcp::endpoint endpoint() const;
+  /// "http://127.0.0.1:PORT" for the READY line ("http://[::1]:PORT" for IPv6).
+  std::string url() const;
+
+ private:
+  friend class Session;
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace lss::control

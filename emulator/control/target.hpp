@@ -1,0 +1,100 @@
+// What the control plane needs from one bus, as a small interface: the HTTP
+// API, the scenario runner and their unit tests all talk to a ControlTarget.
+// bus_target.hpp adapts a real lss::bus::Bus; tests use a fake. The interface
+// carries no clock: the caller passes `now_us` (virtual time of the bus).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/bus/faults.hpp"
+#include "emulator/time.hpp"
+
+namespace lss::control {
+
+/// The state of one servo as the control API reports it (GET /v1/servos/{id}).
+struct ServoView {
+  std::size_t slot = 0;                 ///< position on the bus (stable; the ID may change)
+  std::uint8_t id = 0;                  ///< the ID it answers to now
+  std::string model = "LSS-ST1";
+  std::uint32_t serial = 0;
+  bool powered = false;
+  std::string power_state = "off";      ///< "off", "booting", "serial", "rc", "firmware_update"
+  std::string mode = "serial";          ///< "serial" or "rc"
+  std::int32_t status = 0;              ///< 0..10, as Q would say
+  std::int32_t safe_mode_reason = 0;    ///< 0..3, as Q1 would say
+  std::int32_t position_ddeg = 0;
+  std::optional<std::int32_t> target_ddeg;  ///< nullopt: no target (QDT answers *<id>QDT)
+  std::int32_t velocity_ddeg_s = 0;
+  std::int32_t current_ma = 0;
+  std::int32_t voltage_mv = 0;
+  std::int32_t temperature_dc = 0;
+  std::int32_t led = 0;
+  std::map<std::string, std::int32_t> session;  ///< configuration values in force now
+  std::map<std::string, std::int32_t> eeprom;   ///< configuration values stored
+};
+
+/// Power actions of POST /v1/servos/{id}/power.
+enum class PowerAction : std::uint8_t { Off, On, Cycle };
+
+/// The environment of a bus (PUT /v1/environment); absent fields are left alone.
+struct EnvironmentChange {
+  std::optional<std::int32_t> supply_mv;
+  std::optional<std::int32_t> ambient_dc;
+};
+
+/// Environment values currently in force.
+struct Environment {
+  std::int32_t supply_mv = 0;
+  std::int32_t ambient_dc = 0;
+};
+
+/// A request the target refused for a reason the client can fix (becomes HTTP 400).
+class TargetError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One bus as seen by the control plane. Every call happens on the bus's own
+/// thread (the daemon's io_context), so implementations need no locking.
+class ControlTarget {
+ public:
+  virtual ~ControlTarget() = default;
+
+  /// The bus name ("bus0"), used in /v1/buses/{name}/...
+  virtual std::string name() const = 0;
+  /// Brings the bus up to date with the daemon's clock and returns that time.
+  /// Fakes in tests return their virtual time.
+  virtual TimeUs sync_now_us() = 0;
+
+  virtual std::uint32_t baud() const = 0;
+  virtual bus::BusCounters counters() const = 0;
+
+  /// Every servo, in slot order.
+  virtual std::vector<ServoView> servos() const = 0;
+  /// The slot of the servo answering to `id` now, or nullopt.
+  virtual std::optional<std::size_t> slot_of(std::uint8_t id) const = 0;
+  /// The state of one slot.
+  virtual ServoView servo(std::size_t slot) const = 0;
+
+  virtual void power(std::size_t slot, PowerAction action, TimeUs now_us) = 0;
+
+  virtual Environment environment() const = 0;
+  virtual void set_environment(const EnvironmentChange& change, TimeUs now_us) = 0;
+
+  /// Adds a fault; throws TargetError when the engine refuses the spec.
+  virtual bus::ActiveFault add_fault(const bus::FaultSpec& spec, TimeUs now_us) = 0;
+  /// False when no active fault has that id.
+  virtual bool remove_fault(const std::string& fault_id, TimeUs now_us) = 0;
+  /// Returns how many were removed.
+  virtual std::size_t clear_faults(TimeUs now_us) = 0;
+  /// Active faults (expired ones are gone), in the order they were added.
+  virtual std::vector<bus::ActiveFault> faults() const = 0;
+};
+
+}  // namespace lss::control
