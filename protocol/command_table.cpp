@@ -55,6 +55,7 @@ constexpr std::array kRows = {
   act("L",       Cmd::Limp,  kNone, 0, 0, kIgnore, "", kNoMods, "Limp: motor unpowered, horn free"),
   act("H",       Cmd::Halt,  kNone, 0, 0, kIgnore, "", kNoMods, "Halt & hold the present position"),
   act("D",       Cmd::MoveDeg, kReq, kMin, kMax, kIgnore, "0.1 deg", kPosMods, "Move to a (virtual, multi-turn) position"),
+  act("PD",      Cmd::MoveDeg, kReq, kMin, kMax, kIgnore, "0.1 deg", kPosMods, "Alias of D: the page's first example is #5PD1443 (144.3 deg)"),
   act("MD",      Cmd::MoveRel, kReq, kMin, kMax, kIgnore, "0.1 deg", kPosMods, "Move relative to the present position"),
   act("P",       Cmd::MovePulse, kReq, 500, 2500, kClamp, "us", kPulseMods, "Move to an RC pulse position (SSC-32 style), clamped to 500..2500"),
   act("WD",      Cmd::WheelDeg, kReq, kMin, kMax, kIgnore, "0.1 deg/s", kWheelMods, "Wheel mode at a speed in tenths of deg/s"),
@@ -122,7 +123,7 @@ constexpr std::array kRows = {
   cfg("CB",   Cmd::CBaud, kReq, 9600, 921600, kIgnore, "bit/s", false, "Store the baud (after RESET; QB reports it at once)"),
   cfg("CFD",  Cmd::CFirstPos, kOpt, -1800, 1800, kClamp, "0.1 deg", false, "Store the first position; no value clears it"),
   cfg("CRC",  Cmd::CRcMode, kOpt, kMin, kMax, kIgnore, "mode", false, "RC mode after RESET: 1 position, 2 wheel, other/no value serial"),
-  cfg("CAS",  Cmd::CAngularStiffness, kReq, -10, 10, kIgnore, "", true, "Store the angular stiffness"),
+  cfg("CAS",  Cmd::CAngularStiffness, kOpt, -10, 10, kIgnore, "", true, "Store the angular stiffness; no value stores the session value (page: #5CAS)"),
   cfg("CAH",  Cmd::CHoldingStiffness, kReq, -10, 10, kIgnore, "", true, "Store the angular holding stiffness"),
   cfg("CAA",  Cmd::CAcceleration, kReq, 1, 100, kClamp, "10 deg/s^2", true, "Store the angular acceleration"),
   cfg("CAD",  Cmd::CDeceleration, kReq, 1, 100, kClamp, "10 deg/s^2", true, "Store the angular deceleration"),
@@ -256,10 +257,14 @@ std::string check_table(std::span<const CommandSpec> rows, std::span<const Modif
           o.letters.starts_with(r.letters) && is_word_prefix(o.letters.substr(r.letters.size())))
         return "row '" + std::string(o.letters) + "' shadows " + name + "'s TRUE/FALSE value";
     }
-    // An action row equal to a modifier it would itself take can never follow its own value.
-    for (const ModifierSpec& m : mods)
+    for (const ModifierSpec& m : mods) {
       if (m.letters == r.letters && r.kind != Kind::Action)
         return name + ": a non-action row cannot use a modifier's letters";
+      // `#5D100<row>\r` must not be mistaken for a modifier of D and dropped:
+      // a row that is a prefix of a modifier must need a value.
+      if (m.letters.starts_with(r.letters) && r.value_use != ValueUse::Required)
+        return name + ": a prefix of modifier " + std::string(m.letters) + " must require a value";
+    }
   }
   for (std::size_t i = 0; i < mods.size(); ++i) {
     if (!valid_letters(mods[i].letters)) return "modifier '" + std::string(mods[i].letters) + "': bad letters";

@@ -213,9 +213,10 @@ std::optional<Frame> Parser::finish() {
     case State::Value:
       return complete_command();
     case State::ModLetters: {
-      // The run was a prefix of an accepted modifier. An exact modifier without a
-      // value is ignored; anything else (`#5D100C\r`, `#5D100CONFIRM\r`) is a
-      // second command that would complete on this same byte: it is discarded.
+      // The run is still a prefix of an accepted modifier ("C", "S", "T", "SD" ...).
+      // An exact modifier without a value is ignored (`#5D100T\r`); anything else
+      // (`#5D100C\r`) is dropped. No row of the table is such a prefix, so no
+      // real command is lost here; check_table() guards that.
       const bool bare_modifier = run_exact_modifier() != nullptr;
       auto f = complete_command();
       if (!bare_modifier) {
