@@ -25,7 +25,12 @@ constexpr std::array<std::uint32_t, 11> kBauds = {9600,   19200,  38400,  57600,
                                                   250000, 460800, 500000, 750000, 921600};
 constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
-constexpr std::uint32_t kSerialBase = 1'000'000;  // QN of a servo = base + factory ID unless configured
+// The firmware's EEPROM keys (emulator/servo/servo.cpp, namespace key): initial values must use them.
+constexpr std::array<std::string_view, 18> kEepromKeys = {
+    "id",           "baud",          "origin_ddeg",       "angular_range_ddeg",    "max_speed_ddeg_s",
+    "led",          "gyre",          "angular_stiffness", "holding_stiffness",     "acceleration",
+    "deceleration", "motion_control", "blink",            "filter_position_count", "max_motor_duty",
+    "ipe",          "rc_mode",       "first_position_ddeg"};
 
 [[noreturn]] void fail(std::string_view where, std::string_view value, std::string_view problem) {
   std::string msg(where);
@@ -179,16 +184,23 @@ LoadOptions parse_load(const TomlCtx& c, const toml::node& n, std::string_view p
   for (const auto& [k, v] : t) {
     std::string key = normalize_key(k.str());
     std::string p = std::string(path) + "." + std::string(k.str());
-    if (key == "inertia_g_cm2") {
+    auto non_negative = [&](double hi, std::string_view unit) {
       double x = need_number(c, v, p);
-      if (x < 0 || x > 1e7) fail(where_of(c, p), node_text(v), "expected 0 to 1e7 g·cm²");
-      base.inertia_g_cm2 = x;
-    } else if (key == "torque_mnm") {
-      double x = need_number(c, v, p);
-      if (std::abs(x) > 1e5) fail(where_of(c, p), node_text(v), "expected -1e5 to 1e5 mN·m");
-      base.torque_mnm = x;
+      if (x < 0 || x > hi) fail(where_of(c, p), node_text(v), "expected 0 to " + node_text(toml::value<double>(hi)) + " " + std::string(unit));
+      return x;
+    };
+    if (key == "inertia_kg_m2") {
+      base.inertia_kg_m2 = non_negative(1.0, "kg·m²");
+    } else if (key == "mass_kg") {
+      base.mass_kg = non_negative(10.0, "kg");
+    } else if (key == "arm_m") {
+      base.arm_m = non_negative(1.0, "m");
+    } else if (key == "friction_nm") {
+      base.friction_nm = non_negative(10.0, "N·m");
+    } else if (key == "gravity") {
+      base.gravity = need_bool(c, v, p);
     } else {
-      fail(where_of(c, p), node_text(v), "unknown key (known: inertia_g_cm2, torque_mnm)");
+      fail(where_of(c, p), node_text(v), "unknown key (known: inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity)");
     }
   }
   return base;
@@ -211,6 +223,12 @@ ServoOptions parse_servo(const TomlCtx& c, const toml::table& t, std::string_vie
     } else if (key == "eeprom") {
       for (const auto& [ek, ev] : need_table(c, v, p)) {
         std::string ep = p + "." + std::string(ek.str());
+        if (!known_eeprom_key(ek.str()))
+          fail(where_of(c, ep), node_text(ev), "unknown EEPROM key (known: id, baud, origin_ddeg, angular_range_ddeg, "
+                                               "max_speed_ddeg_s, led, gyre, angular_stiffness, holding_stiffness, "
+                                               "acceleration, deceleration, motion_control, blink, "
+                                               "filter_position_count, max_motor_duty, ipe, rc_mode, "
+                                               "first_position_ddeg)");
         s.eeprom[std::string(ek.str())] =
             check_range(need_int(c, ev, ep), INT32_MIN, INT32_MAX, where_of(c, ep), node_text(ev), "");
       }
@@ -367,6 +385,10 @@ std::string supported_bauds_text() {
   return s;
 }
 
+bool known_eeprom_key(std::string_view key) {
+  return std::find(kEepromKeys.begin(), kEepromKeys.end(), key) != kEepromKeys.end();
+}
+
 bool known_model(std::string_view model) {
   return std::find(kModels.begin(), kModels.end(), model) != kModels.end();
 }
@@ -483,7 +505,6 @@ void finalize(Options& opts) {
       for (const auto& e : b.servos)
         if (e.id == id) s = e;
       if (s.model.empty()) s.model = b.model;
-      if (!s.serial) s.serial = kSerialBase + id;
       if (!s.load) s.load = b.load;
       full.push_back(std::move(s));
     }

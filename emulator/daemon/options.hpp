@@ -28,15 +28,18 @@ enum class TimingMode : std::uint8_t { Real, Fast };
 
 /// What a servo's horn carries (the physics layer turns it into MuJoCo bodies).
 struct LoadOptions {
-  double inertia_g_cm2 = 0.0;  ///< extra inertia on the output shaft
-  double torque_mnm = 0.0;     ///< constant external torque on the joint
+  double inertia_kg_m2 = 0.0;  ///< extra inertia about the axis (a flywheel, a wheel)
+  double mass_kg = 0.0;        ///< point mass on an arm ...
+  double arm_m = 0.0;          ///< ... at this distance from the axis
+  double friction_nm = 0.0;    ///< extra Coulomb friction of the load
+  bool gravity = true;         ///< horizontal axis: the arm's mass feels gravity
 };
 
 /// One servo of a bus, as the config file may refine it.
 struct ServoOptions {
   std::uint8_t id = 0;                    ///< factory ID (the EEPROM may say otherwise later)
   std::string model;                      ///< empty: the bus's model
-  std::optional<std::uint32_t> serial;    ///< empty: derived from bus and ID (stable)
+  std::optional<std::uint32_t> serial;    ///< empty: derived by the bus from its name and the slot (stable)
   servo::EepromImage eeprom;              ///< initial EEPROM values of a factory-fresh servo
   std::optional<LoadOptions> load;        ///< empty: the bus's load
 };
@@ -72,13 +75,15 @@ struct Options {
   std::vector<BusOptions> buses = {BusOptions{}};
 
   /// The documented fixed default seed.
-  static constexpr std::uint64_t kDefaultSeed = 0x4C5353;  // "LSS"
+  static constexpr std::uint64_t kDefaultSeed = 1;  // == bus::kDefaultSeed
 };
 
 /// Bauds a servo accepts: the protocol page's list plus firmware 370's 750000 and 921600.
 bool supported_baud(std::uint32_t baud);
 /// "9600, 19200, ..." for messages and --help.
 std::string supported_bauds_text();
+/// EEPROM keys the firmware stores (emulator/servo/servo.cpp, namespace key).
+bool known_eeprom_key(std::string_view key);
 /// Known model names.
 bool known_model(std::string_view model);
 

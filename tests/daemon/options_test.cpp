@@ -89,7 +89,7 @@ TEST(Defaults, EmbeddedBus) {
   for (std::size_t i = 0; i < 6; ++i) {
     EXPECT_EQ(b.servos[i].id, i);
     EXPECT_EQ(b.servos[i].model, "LSS-ST1");
-    EXPECT_TRUE(b.servos[i].serial.has_value());
+    EXPECT_FALSE(b.servos[i].serial.has_value());  // the bus derives it
   }
   EXPECT_EQ(o.seed, Options::kDefaultSeed);
   EXPECT_FALSE(o.state_dir.empty());
@@ -119,7 +119,7 @@ supply_mv = 11100
 id = 2
 model = "LSS-HS1"
 eeprom = { origin_ddeg = 100 }
-load = { inertia_g_cm2 = 50.0 }
+load = { inertia_kg_m2 = 0.001, mass_kg = 0.05, arm_m = 0.1, gravity = false }
 )");
   EXPECT_EQ(o.log_level, "debug");
   EXPECT_EQ(o.timing, TimingMode::Fast);
@@ -134,8 +134,11 @@ load = { inertia_g_cm2 = 50.0 }
   EXPECT_EQ(b.servos[0].model, "LSS-HT1");
   EXPECT_EQ(b.servos[1].model, "LSS-HS1");
   EXPECT_EQ(b.servos[1].eeprom.at("origin_ddeg"), 100);
-  EXPECT_DOUBLE_EQ(b.servos[1].load->inertia_g_cm2, 50.0);
-  EXPECT_DOUBLE_EQ(b.servos[0].load->inertia_g_cm2, 0.0);
+  EXPECT_DOUBLE_EQ(b.servos[1].load->inertia_kg_m2, 0.001);
+  EXPECT_DOUBLE_EQ(b.servos[1].load->mass_kg, 0.05);
+  EXPECT_FALSE(b.servos[1].load->gravity);
+  EXPECT_DOUBLE_EQ(b.servos[0].load->mass_kg, 0.0);
+  EXPECT_TRUE(b.servos[0].load->gravity);
 }
 
 TEST(Toml, SeveralBusesInheritTopLevel) {
@@ -189,6 +192,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadTomlCase{"servos = \"1-2\"\n[[servo]]\nid = 5", "servo.id = 5", "not in"},
                       BadTomlCase{"[[servo]]\nid = 1\ncolour = 2", "servo[0].colour", "unknown key"},
                       BadTomlCase{"load = { mass = 1 }", "load.mass", "unknown key"},
+                      BadTomlCase{"load = { mass_kg = -1 }", "load.mass_kg", "expected 0 to"},
+                      BadTomlCase{"[[servo]]\nid = 1\neeprom = { colour = 3 }", "servo[0].eeprom.colour", "unknown EEPROM key"},
+                      BadTomlCase{"[[servo]]\nid = 1\neeprom = { led = \"red\" }", "servo[0].eeprom.led", "expected an integer"},
                       BadTomlCase{"this is not toml", "test.toml:1", "invalid TOML"},
                       BadTomlCase{"log_level = \"loud\"", "log_level", "expected one of"}));
 
