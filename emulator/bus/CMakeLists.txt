@@ -2,7 +2,7 @@
 # transcripts, and the file EEPROM store (lss_eeprom_store; its sources live in
 # emulator/servo/ beside the EepromStore interface it implements).
 
-add_library(lss_eeprom_store STATIC ${CMAKE_SOURCE_DIR}/emulator/servo/eeprom_store.cpp)
+add_library(lss_eeprom_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/../servo/eeprom_store.cpp)
 target_include_directories(lss_eeprom_store PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_eeprom_store PUBLIC nlohmann_json::nlohmann_json)
 

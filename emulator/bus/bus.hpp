@@ -9,8 +9,10 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "emulator/bus/faults.hpp"
 #include "emulator/physics/plant.hpp"
 #include "emulator/time.hpp"
 
@@ -18,6 +20,10 @@ namespace lss::servo {
 class Servo;
 class EepromStore;
 }  // namespace lss::servo
+
+namespace lss::protocol {
+struct Frame;
+}  // namespace lss::protocol
 
 namespace lss::bus {
 
@@ -31,7 +37,23 @@ struct BusCounters {
   std::uint64_t replies_corrupted = 0;  ///< by faults or collisions
   std::uint64_t collisions = 0;      ///< overlapping transmissions
   std::uint64_t garbage_bytes = 0;   ///< bytes the parser discarded
+  std::uint64_t replies_delayed = 0;    ///< by delay_reply faults
+  std::uint64_t replies_truncated = 0;  ///< by truncate_reply faults
+  std::uint64_t noise_bytes = 0;        ///< random bytes put on the line by noise faults
+  std::uint64_t host_bytes_overflowed = 0;  ///< host bytes dropped: more than kMaxHostBacklog in flight
+  std::uint64_t frames_unheard = 0;     ///< frames some servo missed (other baud, silent fault)
 };
+
+/// Bauds a bus and a servo accept: the protocol page's list plus 750000 and 921600 (firmware 370).
+std::span<const std::uint32_t> supported_bauds();
+bool is_supported_baud(std::uint32_t baud);
+
+/// The seed used when none is given (--seed): every random choice repeats run to run.
+inline constexpr std::uint64_t kDefaultSeed = 1;
+
+/// Host bytes at most in flight on the host→servo line; more are dropped and
+/// counted (a real adapter's buffer is finite too).
+inline constexpr std::size_t kMaxHostBacklog = 65536;
 
 /// Host-visible timing of the wire.
 enum class Timing : std::uint8_t {
@@ -43,8 +65,13 @@ enum class Timing : std::uint8_t {
 struct ServoSlotConfig {
   std::uint8_t factory_id = 0;       ///< ID written to a fresh EEPROM
   std::string model = "LSS-ST1";     ///< LSS-ST1, LSS-HS1, LSS-HT1
-  std::uint32_t serial = 0;          ///< unique, stable serial number (QN)
+  std::uint32_t serial = 0;          ///< unique, stable serial number (QN); 0: derive_serial(bus name, slot)
 };
+
+/// The serial number of slot `slot` of a bus named `bus_name` when the
+/// configuration gives none: 8 decimal digits, unique within a bus, stable
+/// across restarts (a pure function of the name and the slot).
+std::uint32_t derive_serial(std::string_view bus_name, std::size_t slot);
 
 struct BusConfig {
   std::string name = "bus0";
@@ -53,6 +80,40 @@ struct BusConfig {
   TimeUs boot_delay_us = 1'250'000;
   TimeUs reply_latency_us = 150;     ///< firmware latency from a query's last byte to its reply's first
   std::vector<ServoSlotConfig> servos;
+  std::uint64_t seed = kDefaultSeed; ///< seed of faults' random choices and of collision garbling
+  std::int32_t supply_mv = 11100;    ///< initial supply voltage, pushed to the plant at creation
+  std::int32_t ambient_dc = 250;     ///< initial ambient temperature (0.1 °C), pushed to the plant
+};
+
+/// Which line bytes travel on.
+enum class Direction : std::uint8_t {
+  HostToServos,  ///< the host's TX, every servo's RX
+  ServosToHost,  ///< the shared servo TX line, the host's RX
+};
+
+/// A tap on the bus (sniffer, trace, record/replay). Every hook has an empty
+/// default; with no observer registered the bus does no extra work.
+class BusObserver {
+ public:
+  virtual ~BusObserver() = default;
+  /// Bytes at the virtual time they finished on their line (what the host
+  /// receives, collisions and faults included, for ServosToHost).
+  virtual void on_bytes(Direction /*dir*/, std::span<const std::uint8_t> /*bytes*/, TimeUs /*at_us*/) {}
+  /// A frame decoded from the host's bytes at `baud`, at the time its last byte arrived.
+  virtual void on_frame(const protocol::Frame& /*frame*/, std::uint32_t /*baud*/, TimeUs /*at_us*/) {}
+  /// A reply as servo `slot` meant it, and when its first byte starts on the wire (after faults).
+  virtual void on_reply(std::size_t /*slot*/, std::string_view /*text*/, TimeUs /*start_us*/) {}
+  /// Two transmissions overlapped (`slot` is SIZE_MAX for a noise burst).
+  virtual void on_collision(std::size_t /*slot_a*/, std::size_t /*slot_b*/, TimeUs /*at_us*/) {}
+};
+
+/// What Bus::power does to a servo.
+enum class PowerAction : std::uint8_t { Off, On, Cycle };
+
+/// Environment shared by every servo of the bus.
+struct Environment {
+  std::int32_t supply_mv = 11100;  ///< the supply, before the plant's sag
+  std::int32_t ambient_dc = 250;   ///< 0.1 °C
 };
 
 /// Callback receiving servo→host bytes at the virtual time they finish on the wire.
@@ -85,7 +146,43 @@ class Bus {
   const BusCounters& counters() const;
   std::size_t servo_count() const;
   servo::Servo& servo(std::size_t slot);
+  const servo::Servo& servo(std::size_t slot) const;
   physics::Plant& plant();
+  /// The virtual time the bus has been advanced to.
+  TimeUs now_us() const;
+
+  /// Slots whose servo answers to `id` now (session ID or a duplicate_id
+  /// alias); several when IDs are duplicated. 254 is not expanded.
+  std::vector<std::size_t> slots_of_id(std::uint8_t id) const;
+
+  /// Powers a servo off, on, or off-and-on at now_us (advances the bus to now_us
+  /// first). Off cuts a reply it is sending; On starts the boot silence.
+  void power(std::size_t slot, PowerAction action, TimeUs now_us);
+  bool powered(std::size_t slot) const;
+
+  /// Environment, forwarded to the plant at now_us.
+  void set_supply_mv(std::int32_t supply_mv, TimeUs now_us);
+  void set_ambient_dc(std::int32_t ambient_dc, TimeUs now_us);
+  const Environment& environment() const;
+
+  /// A steady external torque on a joint outside any fault (adds to
+  /// external_torque faults).
+  void set_external_torque_mnm(std::size_t slot, double torque_mnm, TimeUs now_us);
+
+  /// Adds a fault at now_us (see faults.hpp). The target servo is resolved by
+  /// ID now, to every slot answering it. Throws std::invalid_argument naming
+  /// the field ("probability: ...") when a parameter is out of range.
+  ActiveFault add_fault(const FaultSpec& spec, TimeUs now_us);
+  /// Removes a fault by id ("f3"); false when there is none.
+  bool remove_fault(std::string_view id, TimeUs now_us);
+  /// Removes every fault.
+  void clear_faults(TimeUs now_us);
+  /// The active faults, in the order they were added.
+  std::vector<ActiveFault> faults() const;
+
+  /// Registers a tap (not owned; must outlive the bus or be removed).
+  void add_observer(BusObserver* observer);
+  void remove_observer(BusObserver* observer);
 
  private:
   struct Impl;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -45,6 +46,15 @@ struct FaultSpec {
   std::int32_t offset_ddeg = 0;
   std::uint8_t as_id = 0;
 };
+
+/// Checks the parameters a kind uses (and that the others are left alone where
+/// that matters). Throws std::invalid_argument whose message starts with the
+/// field's name, e.g. "probability: must be within [0, 1]". Targets are
+/// checked by Bus::add_fault (it knows the IDs on the bus).
+void validate_fault_spec(const FaultSpec& spec, std::uint32_t bus_baud);
+
+/// Every kind, in enumeration order (docs, API listings).
+std::span<const FaultKind> all_fault_kinds();
 
 struct ActiveFault {
   std::string id;      ///< "f1", "f2", ...
