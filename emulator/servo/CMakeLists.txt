@@ -1,1 +1,19 @@
-# emulator/servo: targets are added here as the layer is built.
+# emulator/servo: the firmware state machine (lss_servo). Links the protocol
+# layer; the control law (controller.cpp, physics engineer) joins through the
+# hook below so both engineers can edit without touching each other's lines.
+add_library(lss_servo STATIC
+  servo.cpp
+  motion_profile.cpp
+  protection.cpp
+  model_table.cpp
+)
+
+# ---- hook: the control law's sources (owned by the physics engineer) ----
+set(LSS_SERVO_CONTROLLER_SOURCES controller.cpp)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/controller.cpp)
+  target_sources(lss_servo PRIVATE ${LSS_SERVO_CONTROLLER_SOURCES})
+endif()
+# ---- end of hook ----
+
+target_include_directories(lss_servo PUBLIC ${LSS_INCLUDE_ROOT})
+target_link_libraries(lss_servo PUBLIC lss_protocol)

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +38,28 @@ struct ServoIdentity {
 struct ServoTiming {
   TimeUs boot_delay_us = 1'250'000;
   TimeUs reply_latency_us = 150;  ///< from the end of a query to the earliest start of its reply
+};
+
+/// Everything the control API shows about one servo (GET /v1/servos/{id}).
+struct ServoSnapshot {
+  std::uint8_t id = 0;                  ///< session ID (the one it answers to now)
+  std::string model;
+  std::uint32_t serial = 0;
+  bool powered = false;
+  PowerState power_state = PowerState::Off;
+  std::string mode = "serial";          ///< "serial" or "rc" (RC mode after CRC + RESET)
+  std::int32_t status = 0;              ///< 0–10, what Q would answer now
+  std::int32_t safe_mode_reason = 0;    ///< 0–3, what Q1 would answer now
+  std::int32_t position_ddeg = 0;       ///< QD: virtual position, user frame (origin, gyre)
+  std::optional<std::int32_t> target_ddeg;  ///< QDT: none without a target
+  std::int32_t velocity_ddeg_s = 0;     ///< QWD: instantaneous, user frame
+  std::int32_t current_ma = 0;          ///< QC
+  std::int32_t voltage_mv = 0;          ///< QV
+  std::int32_t temperature_dc = 0;      ///< QT
+  std::int32_t led = 0;                 ///< session LED colour 0–7
+  bool led_blinking = false;            ///< the CLB mask selects the present status (or safe mode)
+  std::map<std::string, std::int32_t> session;  ///< session configuration values, by EEPROM key
+  std::map<std::string, std::int32_t> eeprom;   ///< stored configuration values
 };
 
 /// Called for every reply the firmware wants to send: the text and the earliest
@@ -75,6 +98,19 @@ class Servo {
   /// Fault hooks.
   void set_alias_id(std::optional<std::uint8_t> alias);
   void set_encoder_offset_ddeg(std::int32_t offset_ddeg);
+
+  /// State for the control API, as of the last frame/tick/control call (queries
+  /// are answered from the same state).
+  ServoSnapshot snapshot() const;
+
+  /// What the LSS button menu does (the emulator has no button): stores the
+  /// operating mode in EEPROM, 0 = serial, 1 = RC position, 2 = RC wheel.
+  /// Takes effect at the next power-on or RESET, so a servo in RC mode returns
+  /// to serial after set_stored_rc_mode(0) and a power cycle. Works in any power state.
+  void set_stored_rc_mode(std::int32_t rc_mode);
+
+  /// The stored EEPROM image (factory values filled in for absent keys).
+  const EepromImage& eeprom() const;
 
  private:
   struct Impl;

@@ -1,0 +1,71 @@
+// Per-model facts the firmware needs: factory EEPROM defaults, firmware version
+// numbers, physical speed limits, protection (safe-mode) limits and the motor
+// constants the control law uses. ONE table (model_table.cpp) with provenance;
+// nothing physical is buried in servo.cpp. Until models/ (physics engineer)
+// publishes its data table, the protection and motor rows live here.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+#include "emulator/servo/controller.hpp"
+
+namespace lss::servo {
+
+/// Factory EEPROM values (what DEFAULT + CONFIRM restores), in protocol units.
+struct FactoryDefaults {
+  std::int32_t origin_ddeg = 0;              ///< CO
+  std::int32_t angular_range_ddeg = 1800;    ///< CAR
+  std::int32_t max_speed_ddeg_s = 3600;      ///< CSD (CSR is the same quantity in rpm)
+  std::int32_t led = 0;                      ///< CLED
+  std::int32_t gyre = 1;                     ///< CG
+  std::int32_t angular_stiffness = 0;        ///< CAS
+  std::int32_t holding_stiffness = 4;        ///< CAH
+  std::int32_t acceleration = 100;           ///< CAA, units of 10 °/s²
+  std::int32_t deceleration = 100;           ///< CAD, units of 10 °/s²
+  std::int32_t motion_control = 1;           ///< CEM
+  std::int32_t blink = 0;                    ///< CLB
+  std::int32_t filter_position_count = 5;    ///< CFPC
+  std::int32_t max_motor_duty = 1023;        ///< CMMD
+  std::int32_t ipe = 0;                      ///< CIPE
+  std::int32_t rc_mode = 0;                  ///< CRC: 0 serial, 1 RC position, 2 RC wheel
+};
+
+/// Safe-mode limits (Q1 reasons 1–3).
+struct ProtectionLimits {
+  std::int32_t case_temp_limit_dc = 850;     ///< ≥ this case temperature → reason 3
+  std::int32_t voltage_min_mv = 4500;        ///< below → reason 2
+  std::int32_t voltage_max_mv = 13500;       ///< above → reason 2
+  std::int32_t voltage_debounce_us = 20'000; ///< out of range this long before it counts
+  double peak_current_a = 3.0;               ///< |I| at or above this ...
+  std::int32_t peak_current_time_us = 500'000;  ///< ... this long → reason 1
+  double continuous_current_a = 1.5;         ///< I²t accumulates (I² − Ic²)·dt above this
+  double i2t_budget_a2s = 6.0;               ///< accumulated excess over this → reason 1
+};
+
+/// Everything per model.
+struct ModelSpec {
+  std::string_view model;                    ///< "LSS-ST1", "LSS-HS1", "LSS-HT1"
+  std::int32_t firmware_version = 370;       ///< QF
+  std::int32_t firmware_detail[3] = {370, 0, 0};  ///< QF1, QF2, QF3
+  std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at nominal voltage: SD/WD are capped here
+  std::int32_t full_speed_accel_deg_s2 = 20000;   ///< EM0 "no profile": motor-limited acceleration
+  FactoryDefaults defaults;
+  ProtectionLimits protection;
+  ControllerMotor motor;                     ///< constants the control law needs
+};
+
+/// The spec of a model; unknown names get the LSS-ST1 row.
+const ModelSpec& model_spec(std::string_view model);
+
+/// Detection thresholds of the status logic (Q 2, 7, 8, 9), firmware-internal choices.
+struct StatusThresholds {
+  double free_speed_deg_s = 3.0;         ///< a limp horn turning faster than this is "free moving" (2)
+  double settle_error_deg = 1.0;         ///< EM0: within this of the target counts as arrived
+  double stuck_error_deg = 5.0;          ///< reference − position beyond this ...
+  std::int32_t stuck_time_us = 200'000;  ///< ... this long → stuck (8), or blocked (9) at full duty
+  double blocked_duty_fraction = 0.95;   ///< |duty| ≥ this × the duty cap counts as full duty
+};
+inline constexpr StatusThresholds kStatusThresholds{};
+
+}  // namespace lss::servo
