@@ -93,7 +93,7 @@ constexpr std::array kRows = {
   qry("QSR",  Cmd::QMaxSpeedRpm, "rpm", "Max speed in rpm: 0 session, 1 EEPROM, 2 instantaneous, 3 target travel"),
   qry("QLED", Cmd::QLed, "colour 0-7", "LED colour (QLED1: EEPROM)"),
   qry("QG",   Cmd::QGyre, "1 / -1", "Gyre direction (QG1: EEPROM)"),
-  qry("QID",  Cmd::QId, "id", "ID; QID<n> = delayed reply (~200 us + id*n us) for bus scans", 10000),
+  qry("QID",  Cmd::QId, "id", "ID; `QID<n>` = delayed reply (about 200 us + id x n us) for bus scans", 10000),
   qry("QB",   Cmd::QBaud, "bit/s", "Baud rate (reports a CB value before the RESET)"),
   qry("QFD",  Cmd::QFirstPos, "0.1 deg", "First position, or DIS when none is stored"),
   qry("QMS",  Cmd::QModel, "string", "Model string: LSS-ST1, LSS-HS1, LSS-HT1"),

@@ -28,6 +28,8 @@ std::string value_rule(const CommandSpec& r) {
   if (r.value_use == ValueUse::None) return "none (a value is ignored)";
   std::string s = r.value_use == ValueUse::Optional ? "optional " : "";
   if (r.kind == Kind::Query) return s + "modifier " + bound(r.min) + ".." + bound(r.max) + ", else silence";
+  if (r.min == std::numeric_limits<std::int32_t>::min() && r.max == std::numeric_limits<std::int32_t>::max())
+    return s + "any int32";
   s += bound(r.min) + ".." + bound(r.max);
   s += r.range_rule == RangeRule::Clamp ? ", clamped" : ", else ignored";
   return s;

@@ -183,6 +183,7 @@ INSTANTIATE_TEST_SUITE_P(Values, ParseCase, ::testing::Values(
     Case{"#5D3-\r", ""},
     Case{"#5D\r", ""},                   // required value missing
     Case{"#5L100\r", "5 L"},             // a value on a command that takes none is ignored
+    Case{"#5RESET5\r", "5 RESET"},
     Case{"#5QDT5\r", ""},                // QDT takes modifier 0 only
     Case{"#5D2147483647\r", "5 D 2147483647"},
     Case{"#5D-2147483648\r", "5 D -2147483648"},
