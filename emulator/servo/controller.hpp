@@ -48,9 +48,9 @@ struct ControllerMotor {
 /// Gains of the control law, in duty per unit of error. The defaults are the
 /// documented choice (models/README.md "Control law"); tests may override them.
 struct ControllerGains {
-  double kp_move_per_rad = 6.0;       ///< position gain while moving at AS 0
+  double kp_move_per_rad = 10.0;       ///< position gain while moving at AS 0
   double kp_hold_per_rad = 2.5;       ///< holding gain at AH 0 (AH 4 default → 10 /rad)
-  double kd_per_rad_s = 0.05;         ///< velocity-error damping at stiffness 0
+  double kd_per_rad_s = 0.1;         ///< velocity-error damping at stiffness 0
   double kp_full_speed_per_rad = 60.0;  ///< EM0: saturates until about 1° from the target
   double kp_wheel_per_rad_s = 0.15;   ///< wheel speed loop, proportional
   double ki_wheel_per_rad = 2.0;      ///< wheel speed loop, integral (duty per rad of accumulated error)

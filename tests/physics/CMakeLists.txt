@@ -1,0 +1,13 @@
+# Physics tests (virtual time, no sleeping): the data table, the motor/supply/thermal
+# fidelity of MujocoPlant against the reference table, the control law, MJCF binding.
+# The control law's source is compiled in directly so these tests do not depend on
+# the rest of the servo layer; the Servo-level tests link lss_servo when it exists.
+set(LSS_PHYSICS_TEST_DEFS LSS_MODELS_DIR="${LSS_INCLUDE_ROOT}/models")
+
+lss_add_unit_test(physics_model_table_test SOURCES model_table_test.cpp LIBS lss_physics)
+target_compile_definitions(physics_model_table_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
+
+lss_add_unit_test(physics_plant_test
+  SOURCES plant_test.cpp mjcf_test.cpp controller_test.cpp ${LSS_INCLUDE_ROOT}/emulator/servo/controller.cpp
+  LIBS lss_physics)
+target_compile_definitions(physics_plant_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
