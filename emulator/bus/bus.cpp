@@ -154,6 +154,12 @@ struct Bus::Impl {
   Ns host_line_free = 0;
   std::uint32_t host_baud;
   std::map<std::uint32_t, protocol::Parser> parsers;
+  // Group lines (`#0QD#5QD#10QD\r`): replies to a later frame of the same
+  // line start after the replies to the earlier frames (see deliver()).
+  bool line_open = false;          ///< the last frame was ended by '#', not a line end
+  Ns line_earlier_frames_end = 0;  ///< end of the replies to earlier frames of this line
+  Ns line_this_frame_end = 0;      ///< end of the replies to the frame being delivered
+  bool delivering = false;
   // servos → host
   std::vector<Tx> line;
   std::uint64_t next_tx_seq = 1;
@@ -264,7 +270,19 @@ struct Bus::Impl {
     const auto garbage_before = parser.stats().garbage_bytes;
     auto frame = parser.push(hb.byte);
     counters.garbage_bytes += parser.stats().garbage_bytes - garbage_before;
-    if (frame) deliver(*frame, hb.baud);
+    const bool line_end = hb.byte == '\r' || hb.byte == '\n';
+    if (frame) {
+      if (line_open) {
+        line_earlier_frames_end = std::max(line_earlier_frames_end, line_this_frame_end);
+      } else {
+        line_earlier_frames_end = 0;
+      }
+      line_this_frame_end = 0;
+      deliver(*frame, hb.baud);
+      line_open = !line_end;
+    } else if (line_end) {
+      line_open = false;
+    }
   }
 
   void deliver(const protocol::Frame& frame, std::uint32_t baud) {
@@ -294,7 +312,9 @@ struct Bus::Impl {
         if (s.servo->addressed_by(frame.id)) ++counters.frames_unheard;
         continue;
       }
+      delivering = true;
       s.servo->on_frame(frame, t, s.reply_fn);
+      delivering = false;
     }
   }
 
@@ -341,12 +361,17 @@ struct Bus::Impl {
     tx.seq = next_tx_seq++;
     tx.source = static_cast<int>(i);
     tx.start = std::max(ready, s.tx_free);
+    // A reply to a later frame of a group line waits for the replies to the
+    // earlier frames: each query of the line is answered in order, as
+    // firmware 370 promises. Servos answering the same frame still collide.
+    if (delivering) tx.start = std::max(tx.start, line_earlier_frames_end);
     tx.baud = s.servo->session_baud();
     tx.fast = fast();
     tx.bytes = std::move(text);
     tx.absorbed.assign(tx.bytes.size(), false);
     tx.corrupted_counted = false;
     s.tx_free = tx.start + wire_ns(tx.bytes.size(), tx.baud, tx.fast);
+    if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
     ++counters.replies_out;
     for (auto* o : observers) o->on_reply(i, reply.view(), to_us_ceil(tx.start));
     line.push_back(std::move(tx));

@@ -396,8 +396,9 @@ class Runner {
   }
 
   /// Runs until n bytes are pending or the deadline passes.
-  bool wait_for(std::size_t n, TimeUs deadline) {
+  bool wait_for(std::size_t n, TimeUs deadline, const std::string* expected = nullptr) {
     while (pending() < n) {
+      if (expected && expected->rfind(pending_text(pending()), 0) != 0) return false;  // already differs
       if (now_ >= deadline) return false;
       TimeUs next = std::max(bus_->next_event_us(), now_ + 1);
       advance(std::min(next, deadline));
@@ -440,14 +441,21 @@ class Runner {
       case K::Expect: {
         const TimeUs deadline = cursor_ + st.within_us;
         const std::size_t n = st.text.size();
-        if (!wait_for(n, deadline))
+        const bool complete = wait_for(n, deadline, &st.text);
+        const std::string so_far = pending_text(std::min(n, pending()));
+        if (!complete && st.text.rfind(so_far, 0) == 0)
           return "expected \"" + escape(st.text) + "\" by " + fmt_time(deadline) + ": did not finish, output so far: " +
                  describe_pending();
         const std::string got = pending_text(n);
-        const TimeUs last_at = out_[consumed_ + n - 1].at;
+        if (got != st.text) {
+          // Show the whole differing reply: wait for its '\r' (or the deadline).
+          while (pending_text(pending()).find('\r') == std::string::npos && now_ < deadline)
+            advance(std::min(std::max(bus_->next_event_us(), now_ + 1), deadline));
+        }
         if (got != st.text)
           return "outputs differ: expected \"" + escape(st.text) + "\" by " + fmt_time(deadline) + ", got " +
                  describe_pending();
+        const TimeUs last_at = out_[consumed_ + n - 1].at;
         if (last_at < cursor_ + st.after_us)
           return "\"" + escape(st.text) + "\" finished at " + fmt_time(last_at) + ", earlier than " +
                  fmt_time(cursor_ + st.after_us) + " (after " + std::to_string(st.after_us) + "us)";
