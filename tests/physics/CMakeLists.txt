@@ -11,3 +11,9 @@ lss_add_unit_test(physics_plant_test
   SOURCES plant_test.cpp mjcf_test.cpp controller_test.cpp ${LSS_INCLUDE_ROOT}/emulator/servo/controller.cpp
   LIBS lss_physics)
 target_compile_definitions(physics_plant_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
+
+# The firmware on the plant: needs the servo layer (which compiles controller.cpp).
+if(TARGET lss_servo)
+  lss_add_unit_test(physics_servo_test SOURCES servo_physics_test.cpp LIBS lss_servo lss_physics)
+  target_compile_definitions(physics_servo_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
+endif()
