@@ -1,6 +1,8 @@
 # emulator/control: the HTTP/JSON control API, the scenario runner and the
-# `lss-emu ctl` client (see docs/control-api.md).
-add_library(lss_control
+# `lss-emu ctl` client (see docs/control-api.md). Everything but bus_target.cpp
+# and attach.cpp needs only the ControlTarget interface (unit tests use a fake);
+# those two adapt the real Bus and attach to the daemon, once lss_bus exists.
+add_library(lss_control STATIC
   json.cpp
   actions.cpp
   api.cpp
@@ -12,3 +14,8 @@ target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control
   PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
   PRIVATE PkgConfig::TOMLPP CLI11::CLI11)
+
+if(TARGET lss_bus)
+  target_sources(lss_control PRIVATE bus_target.cpp attach.cpp)
+  target_link_libraries(lss_control PUBLIC lss_bus)
+endif()

@@ -10,7 +10,17 @@
 
 namespace lss::control {
 
+namespace {
+std::shared_ptr<spdlog::logger>& installed_logger() {
+  static std::shared_ptr<spdlog::logger> logger;
+  return logger;
+}
+}  // namespace
+
+void set_control_logger(std::shared_ptr<spdlog::logger> logger) { installed_logger() = std::move(logger); }
+
 std::shared_ptr<spdlog::logger> control_logger() {
+  if (installed_logger()) return installed_logger();
   if (auto existing = spdlog::get("control")) return existing;
   try {
     return spdlog::stderr_color_mt("control");

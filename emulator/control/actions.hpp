@@ -15,6 +15,8 @@ namespace lss::control {
 
 /// The "control" logger (created on first use, sinks to stderr, if the daemon has not made it).
 std::shared_ptr<spdlog::logger> control_logger();
+/// Uses the daemon's "control" logger (its sink and level) from now on.
+void set_control_logger(std::shared_ptr<spdlog::logger> logger);
 
 /// Adds a fault and logs it; `source` says who asked ("api", "scenario entry 3").
 bus::ActiveFault add_fault_logged(ControlTarget& target, const bus::FaultSpec& spec, TimeUs now_us, std::string_view source);

@@ -1,0 +1,70 @@
+// The control plane's attach point in the daemon (declared in
+// emulator/daemon/app.hpp): binds the HTTP server at --control, loads and
+// schedules --scenario, adds "control" to the READY line, stops at shutdown.
+#include "emulator/daemon/app.hpp"
+
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "emulator/control/actions.hpp"
+#include "emulator/control/api.hpp"
+#include "emulator/control/bus_target.hpp"
+#include "emulator/control/scenario.hpp"
+#include "emulator/control/server.hpp"
+
+namespace lss::control {
+
+namespace {
+
+/// Everything attach creates; kept alive by the shutdown hook until the App goes.
+struct Attached {
+  std::vector<std::unique_ptr<BusTarget>> targets;
+  std::vector<ControlTarget*> target_ptrs;
+  std::unique_ptr<Api> api;
+  std::unique_ptr<ControlServer> server;
+  std::unique_ptr<Scenario> scenario;
+  std::unique_ptr<ScenarioTimer> timer;
+};
+
+}  // namespace
+
+void attach(daemon::App& app) {
+  set_control_logger(app.logger("control"));
+  auto c = std::make_shared<Attached>();
+  for (std::size_t i = 0; i < app.bus_count(); ++i) {
+    c->targets.push_back(std::make_unique<BusTarget>(
+        app.bus(i), [&app, i] { return app.sync_now_us(i); }, [&app, i] { app.bus_changed(i); }));
+    c->target_ptrs.push_back(c->targets.back().get());
+  }
+  const daemon::Options& opts = app.options();
+
+  if (!opts.scenario.empty()) {
+    std::vector<ScenarioBusInfo> infos;
+    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids});
+    c->scenario = std::make_unique<Scenario>(Scenario::load_file(opts.scenario, infos));
+    control_logger()->info("scenario {}: {} event(s) loaded", opts.scenario, c->scenario->events().size());
+    c->timer = std::make_unique<ScenarioTimer>(app.io(), *c->scenario, c->target_ptrs, [&app] { return app.sync_now_us(0); });
+  }
+
+  if (!opts.control.empty()) {
+    auto [host, port] = parse_host_port(opts.control);
+    ServerOptions so;
+    so.host = host;
+    so.port = port;
+    so.allow_remote = opts.allow_remote;
+    c->api = std::make_unique<Api>(c->target_ptrs);
+    c->server = std::make_unique<ControlServer>(app.io(), *c->api, so);
+    c->server->start();
+    app.set_ready_field("control", c->server->url());
+    control_logger()->info("control API listening on {}", c->server->url());
+  }
+  if (c->timer) c->timer->start();
+
+  app.on_shutdown([c] {
+    if (c->timer) c->timer->stop();
+    if (c->server) c->server->stop();
+  });
+}
+
+}  // namespace lss::control

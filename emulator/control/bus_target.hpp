@@ -1,0 +1,41 @@
+// ControlTarget over a real lss::bus::Bus: the only place the control plane
+// touches the bus, the servo snapshots and the fault engine.
+#pragma once
+
+#include <functional>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/control/target.hpp"
+
+namespace lss::control {
+
+class BusTarget final : public ControlTarget {
+ public:
+  /// `sync_now_us` advances the bus to the daemon's clock and returns that time
+  /// (default: the bus's own now_us(), for virtual-time tests); `changed` is
+  /// called after every change made from outside (the daemon reschedules).
+  explicit BusTarget(bus::Bus& bus, std::function<TimeUs()> sync_now_us = {}, std::function<void()> changed = {});
+
+  std::string name() const override;
+  TimeUs sync_now_us() override;
+  std::uint32_t baud() const override;
+  bus::BusCounters counters() const override;
+  std::vector<ServoView> servos() const override;
+  std::optional<std::size_t> slot_of(std::uint8_t id) const override;
+  ServoView servo(std::size_t slot) const override;
+  void power(std::size_t slot, PowerAction action, TimeUs now_us) override;
+  Environment environment() const override;
+  void set_environment(const EnvironmentChange& change, TimeUs now_us) override;
+  bus::ActiveFault add_fault(const bus::FaultSpec& spec, TimeUs now_us) override;
+  bool remove_fault(const std::string& fault_id, TimeUs now_us) override;
+  std::size_t clear_faults(TimeUs now_us) override;
+  std::vector<bus::ActiveFault> faults() const override;
+
+ private:
+  void changed();
+  bus::Bus& bus_;
+  std::function<TimeUs()> sync_;
+  std::function<void()> changed_;
+};
+
+}  // namespace lss::control

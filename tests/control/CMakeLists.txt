@@ -1,0 +1,5 @@
+# Unit tests of the control plane (JSON mapping and validation, routes,
+# scenario files, the HTTP server on loopback, the ctl client).
+lss_add_unit_test(control_tests
+  SOURCES json_test.cpp api_test.cpp scenario_test.cpp server_test.cpp
+  LIBS lss_control)
