@@ -1,0 +1,120 @@
+#!/usr/bin/python3
+"""End to end: a scenario file (--scenario) drives a timeline of faults and
+environment changes in the running daemon, and invalid scenario files are
+rejected at start with one line naming the entry and the field (exit 2)."""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
+from e2e_support import Daemon, binary, wait_until  # noqa: E402
+
+TIMELINE = """
+# servo 1 drops its replies from 1.0 s to 2.0 s; servo 2 from 1.5 s until removed at 2.5 s;
+# the supply sags to 9 V at 1.0 s.
+[[event]]
+at_s = 1.0
+action = "fault"
+kind = "drop_reply"
+servo = 1
+duration_ms = 1000
+
+[[event]]
+at_ms = 1500
+action = "fault"
+kind = "drop_reply"
+servo = 2
+name = "two"
+
+[[event]]
+at_s = 2.5
+action = "remove_fault"
+fault = "two"
+
+[[event]]
+at_s = 1.0
+action = "environment"
+supply_mv = 9000
+"""
+
+
+def write(tmp, text):
+    path = os.path.join(tmp, "scenario.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+class ScenarioTimeline(unittest.TestCase):
+    def test_timeline_drives_the_daemon(self):
+        tmp = tempfile.mkdtemp(prefix="lss-e2e-scn-")
+        try:
+            t_start = time.monotonic()
+            d = Daemon(servos="1-2", boot_delay=0.2, physics="kinematic",
+                       extra=["--scenario", write(tmp, TIMELINE)])
+            try:
+                self.assertLess(time.monotonic() - t_start, 1.0, "startup took too long for this timeline")
+                self.assertIsNotNone(d.query("#1QID\r", 0.1)[1])
+                self.assertEqual(d.get("/v1/faults")[1], [])
+                # 1.0 s .. 2.0 s: servo 1 drops.
+                wait_until(lambda: [f["servo"] for f in d.get("/v1/faults")[1]] == [1], 2.0, interval_s=0.02,
+                           what="first scenario fault active")
+                self.assertIsNone(d.query("#1QID\r", 0.1)[1])
+                self.assertEqual(d.get("/v1/environment")[1]["supply_mv"], 9000)
+                # 1.5 s: servo 2 drops too; 2.0 s: servo 1's ends.
+                wait_until(lambda: [f["servo"] for f in d.get("/v1/faults")[1]] == [2], 2.0, interval_s=0.02,
+                           what="second fault only")
+                self.assertIsNone(d.query("#2QID\r", 0.1)[1])
+                self.assertIsNotNone(d.query("#1QID\r", 0.1)[1])
+                # 2.5 s: removed.
+                wait_until(lambda: d.get("/v1/faults")[1] == [], 2.0, interval_s=0.02, what="all removed")
+                self.assertIsNotNone(d.query("#2QID\r", 0.1)[1])
+                log = d.stderr()
+                self.assertIn("by scenario event 1", log)
+                self.assertIn("removed", log)
+            finally:
+                d.close()
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+class ScenarioRejected(unittest.TestCase):
+    CASES = [
+        ("[[event]]\nat_s = 1\naction = \"fault\"\nkind = \"blok\"\nservo = 1\n", ["event 1", "'kind'", "blok"]),
+        ("[[event]]\nat_s = 1\naction = \"fault\"\nkind = \"block\"\nservo = 9\n", ["event 1", "'servo'", "9"]),
+        ("[[event]]\nat_s = 1\naction = \"fault\"\nkind = \"delay_reply\"\n", ["event 1", "'delay_ms'"]),
+        ("[[event]]\naction = \"clear_faults\"\n", ["event 1", "'at_s'"]),
+        ("[[event]]\nat_s = 1\naction = \"clear_faults\"\n[[event]]\nat_s = 2\naction = \"remove_fault\"\nfault = \"x\"\n",
+         ["event 2", "'fault'"]),
+        ("[[event]\n", ["invalid TOML"]),
+    ]
+
+    def test_invalid_files_exit_2_with_one_clear_line(self):
+        tmp = tempfile.mkdtemp(prefix="lss-e2e-scn-")
+        try:
+            for text, needles in self.CASES:
+                path = write(tmp, text)
+                p = subprocess.run([binary(), "--pty", os.path.join(tmp, "tty"), "--servos", "1-2",
+                                    "--physics", "kinematic", "--state-dir", tmp, "--scenario", path],
+                                   capture_output=True, text=True, timeout=20)
+                self.assertEqual(p.returncode, 2, text)
+                self.assertNotIn("READY", p.stdout)
+                errors = [l for l in p.stderr.splitlines() if "scenario.toml" in l]
+                self.assertEqual(len(errors), 1, p.stderr)
+                for n in needles:
+                    self.assertIn(n, errors[0], text)
+            p = subprocess.run([binary(), "--pty", os.path.join(tmp, "tty"), "--physics", "kinematic",
+                                "--state-dir", tmp, "--scenario", os.path.join(tmp, "missing.toml")],
+                               capture_output=True, text=True, timeout=20)
+            self.assertEqual(p.returncode, 2)
+            self.assertIn("missing.toml", p.stderr)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    unittest.main()

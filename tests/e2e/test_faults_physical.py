@@ -1,0 +1,110 @@
+#!/usr/bin/python3
+"""End to end: physical faults with the MuJoCo plant, through the real control
+port and the real pty. block → status 8/9 and rising QC; heat → QT rising and
+safe mode 3; brownout (supply low) → QV low and safe mode 2; power cycle →
+silence for the boot delay, then answers with the session lost; external
+torque → a limp joint moves. Removing the cause (and a RESET for a latched
+safe mode) restores normal behaviour."""
+import os
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
+from e2e_support import Daemon, wait_until  # noqa: E402
+
+BOOT_S = 1.0
+
+
+class PhysicalFaults(unittest.TestCase):
+    def setUp(self):
+        self.d = Daemon(servos="1-2", boot_delay=BOOT_S)
+
+    def tearDown(self):
+        self.d.close()
+
+    def reset_and_wait(self, sid):
+        self.d.send("#%dRESET\r" % sid)
+        time.sleep(BOOT_S + 0.3)
+
+    def test_block_stalls_with_rising_current(self):
+        self.d.send("#1D0\r")
+        wait_until(lambda: self.d.value(1, "Q") == 6, 5.0, what="holding (Q 6)")
+        idle_ma = self.d.value(1, "QC")
+        fid = self.d.add_fault(kind="block", servo=1)
+        self.d.send("#1D900\r")
+        statuses = []
+
+        def stuck():
+            q = self.d.value(1, "Q")
+            statuses.append(q)
+            return q in (8, 9)
+        wait_until(stuck, 5.0, what="status 8 (blocked) or 9 (stuck); seen %r" % statuses)
+        qc = wait_until(lambda: (lambda c: c if c is not None and c > idle_ma + 100 else None)(self.d.value(1, "QC")),
+                        3.0, what="QC above %d + 100 mA" % idle_ma)
+        self.assertGreater(qc, idle_ma + 100)
+        self.assertLess(abs(self.d.value(1, "QD")), 100)  # the joint did not move
+        self.d.remove_fault(fid)
+        if self.d.value(1, "Q") == 10:
+            self.reset_and_wait(1)
+        self.d.send("#1D900\r")
+        wait_until(lambda: (lambda p: p is not None and abs(p - 900) < 30)(self.d.value(1, "QD")), 5.0,
+                   what="reaches 90.0 deg once unblocked")
+
+    def test_heat_raises_qt_until_safe_mode_3(self):
+        t0 = self.d.value(1, "QT")
+        fid = self.d.add_fault(kind="heat", servo=1, watts=100)
+        wait_until(lambda: (lambda t: t is not None and t > t0 + 20)(self.d.value(1, "QT")), 10.0,
+                   what="QT rising above %d" % t0)
+        wait_until(lambda: self.d.value(1, "Q1") == 3, 120.0, interval_s=0.5, what="safe mode reason 3")
+        self.assertEqual(self.d.value(1, "Q"), 10)
+        self.assertGreaterEqual(self.d.servo(1)["temperature_dc"], 850)
+        self.assertEqual(self.d.servo(1)["safe_mode_reason"], 3)
+        self.assertEqual(self.d.value(2, "Q1"), 0)  # the other servo is fine
+        self.d.remove_fault(fid)
+
+    def test_brownout_lowers_qv_and_trips_safe_mode_2(self):
+        self.assertGreater(self.d.value(1, "QV"), 6000)
+        status, _ = self.d.http("PUT", "/v1/environment", {"supply_mv": 4000})
+        self.assertEqual(status, 200)
+        wait_until(lambda: (lambda v: v is not None and v < 4500)(self.d.value(1, "QV")), 2.0, what="QV below 4.5 V")
+        wait_until(lambda: self.d.value(1, "Q1") == 2, 3.0, what="safe mode reason 2")
+        self.assertEqual(self.d.value(1, "Q"), 10)
+        self.d.http("PUT", "/v1/environment", {"supply_mv": 11100})
+        self.reset_and_wait(1)
+        wait_until(lambda: self.d.value(1, "Q1") == 0, 3.0, what="safe mode cleared by RESET at normal supply")
+        self.assertGreater(self.d.value(1, "QV"), 6000)
+
+    def test_power_cycle_is_silent_for_the_boot_delay_and_loses_the_session(self):
+        self.d.send("#1LED5\r")
+        wait_until(lambda: self.d.value(1, "QLED") == 5, 1.0, what="session LED 5")
+        status, j = self.d.http("POST", "/v1/servos/1/power", {"action": "cycle"})
+        self.assertEqual(status, 200)
+        t_cycle = time.monotonic()
+        answered_at = None
+        while time.monotonic() - t_cycle < BOOT_S + 1.5:
+            if self.d.query("#1QID\r", 0.05)[1] is not None:
+                answered_at = time.monotonic() - t_cycle
+                break
+        self.assertIsNotNone(answered_at, "never answered after the power cycle")
+        self.assertGreater(answered_at, BOOT_S - 0.1)
+        self.assertLess(answered_at, BOOT_S + 0.5)
+        self.assertEqual(self.d.value(1, "QLED"), 0)  # session LED lost; EEPROM default back
+        # power off → silent until on
+        self.d.http("POST", "/v1/servos/1/power", {"action": "off"})
+        self.assertIs(self.d.servo(1)["powered"], False)
+        self.assertIsNone(self.d.query("#1QID\r", 0.1)[1])
+        self.d.http("POST", "/v1/servos/1/power", {"action": "on"})
+        wait_until(lambda: self.d.query("#1QID\r", 0.05)[1] is not None, BOOT_S + 1.5, what="answers after on")
+
+    def test_external_torque_moves_a_limp_joint(self):
+        self.d.send("#1L\r")
+        p0 = wait_until(lambda: self.d.value(1, "QD") if self.d.value(1, "Q") == 1 else None, 3.0, what="limp")
+        fid = self.d.add_fault(kind="external_torque", servo=1, torque_mnm=300)
+        wait_until(lambda: (lambda p: p is not None and abs(p - p0) > 100)(self.d.value(1, "QD")), 5.0,
+                   what="limp joint pushed away from %d" % p0)
+        self.d.remove_fault(fid)
+
+
+if __name__ == "__main__":
+    unittest.main()
