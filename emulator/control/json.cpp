@@ -24,17 +24,17 @@ constexpr std::array kOffsetParams{FaultParamInfo{"offset_ddeg", true, -36000, 3
 constexpr std::array kAsParams{FaultParamInfo{"as", true, 0, 253, std::nullopt, "the other ID the servo also answers to"}};
 
 constexpr std::array<FaultKindInfo, 11> kKinds{{
-    {FaultKind::DropReply, "drop_reply", false, {}, "a reply is not sent (the host times out)"},
-    {FaultKind::CorruptReply, "corrupt_reply", false, kCorruptParams, "random bits of a reply are flipped"},
-    {FaultKind::DelayReply, "delay_reply", false, kDelayParams, "a reply leaves late"},
-    {FaultKind::TruncateReply, "truncate_reply", false, {}, "a reply is cut short (no final \\r)"},
-    {FaultKind::Noise, "noise", false, kNoiseParams, "random bytes on the line"},
-    {FaultKind::Silent, "silent", false, {}, "the servo hears nothing"},
-    {FaultKind::Block, "block", false, {}, "the joint is locked: stall current, heat, status 8/9"},
-    {FaultKind::ExternalTorque, "external_torque", false, kTorqueParams, "a torque pushes the joint"},
-    {FaultKind::Heat, "heat", false, kHeatParams, "extra heat into the case (QT rises, safe mode 3)"},
-    {FaultKind::EncoderOffset, "encoder_offset", false, kOffsetParams, "the encoder reads off by an offset"},
-    {FaultKind::DuplicateId, "duplicate_id", true, kAsParams, "the servo also answers to another ID (replies collide)"},
+    {FaultKind::DropReply, "drop_reply", false, true, {}, "a reply is not sent (the host times out)"},
+    {FaultKind::CorruptReply, "corrupt_reply", false, true, kCorruptParams, "random bits of a reply are flipped"},
+    {FaultKind::DelayReply, "delay_reply", false, true, kDelayParams, "a reply leaves late"},
+    {FaultKind::TruncateReply, "truncate_reply", false, true, {}, "a reply is cut short (no final \\r)"},
+    {FaultKind::Noise, "noise", false, true, kNoiseParams, "random bytes on the line"},
+    {FaultKind::Silent, "silent", false, true, {}, "the servo hears nothing"},
+    {FaultKind::Block, "block", false, false, {}, "the joint is locked: stall current, heat, status 8/9"},
+    {FaultKind::ExternalTorque, "external_torque", false, false, kTorqueParams, "a torque pushes the joint"},
+    {FaultKind::Heat, "heat", false, false, kHeatParams, "extra heat into the case (QT rises, safe mode 3)"},
+    {FaultKind::EncoderOffset, "encoder_offset", false, false, kOffsetParams, "the encoder reads off by an offset"},
+    {FaultKind::DuplicateId, "duplicate_id", true, true, kAsParams, "the servo also answers to another ID (replies collide)"},
 }};
 
 constexpr std::size_t kMaxDepth = 16;
@@ -192,6 +192,8 @@ bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_vi
     set_param(spec, p.name, *p.default_value);
   }
   if (info->needs_servo && !spec.servo) fail("servo", "is required for kind " + in_quotes(info->name));
+  if (!info->per_event && spec.probability != 1.0)
+    fail("probability", "kind " + in_quotes(info->name) + " is a steady condition: probability must be 1");
   if (info->kind == FaultKind::DuplicateId && spec.servo && *spec.servo == spec.as_id)
     fail("as", "must differ from the servo's own ID");
   return spec;

@@ -46,6 +46,7 @@ struct FaultKindInfo {
   bus::FaultKind kind;
   std::string_view name;       ///< "drop_reply", ...
   bool needs_servo;            ///< a target servo is required (e.g. duplicate_id)
+  bool per_event;              ///< `probability` applies (per reply / frame / byte); else a steady condition
   std::span<const FaultParamInfo> params;
   std::string_view doc;        ///< one-line description
 };

@@ -89,6 +89,8 @@ TEST(FaultSpecJson, ErrorsNameTheField) {
   EXPECT_EQ(error_of(R"({"kind":"duplicate_id","servo":2,"as":2})"), "field 'as': must differ from the servo's own ID");
   EXPECT_EQ(error_of(R"({"kind":"heat","watts":-1})"), "field 'watts': must be between 0 and 100");
   EXPECT_EQ(error_of(R"([1,2])"), "the body must be a JSON object");
+  EXPECT_EQ(error_of(R"({"kind":"block","probability":0.5})"),
+            "field 'probability': kind 'block' is a steady condition: probability must be 1");
 }
 
 TEST(FaultSpecJson, ExtraFieldsAreLeftToTheCaller) {
