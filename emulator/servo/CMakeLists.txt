@@ -1,5 +1,5 @@
 # emulator/servo: the firmware state machine (lss_servo). Links the protocol
-# layer; the control law (controller.cpp, physics engineer) joins through the
+# layer and the physics layer's model data table; the control law (controller.cpp, physics engineer) joins through the
 # hook below so both engineers can edit without touching each other's lines.
 add_library(lss_servo STATIC
   servo.cpp
@@ -16,4 +16,5 @@ endif()
 # ---- end of hook ----
 
 target_include_directories(lss_servo PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_servo PUBLIC lss_protocol)
+# lss_physics only for the model data table (models/servo-models.toml).
+target_link_libraries(lss_servo PUBLIC lss_protocol lss_physics)

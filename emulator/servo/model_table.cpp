@@ -1,68 +1,83 @@
-// The one data table of per-model firmware facts (see model_table.hpp).
+// The per-model firmware facts (see model_table.hpp): physical figures read from
+// the physics data table (models/servo-models.toml), firmware-only figures here.
 //
-// Provenance of each value:
-//  - From the protocol page (reference/lss-protocol.txt): origin 0, angular range 1800,
-//    LED 0, gyre 1, AA/AD 100 (units of 10 °/s²), ID 0, baud 115200, no first
-//    position, serial mode, safe mode at 85 °C case temperature, AH/AS ranges.
-//  - From DESIGN.md ("What real host software expects"): FPC 5, MMD 1023, firmware
-//    370 features; the default max speed must be well over 100 °/s.
-//  - ASSUMPTIONS (no public figure found; chosen to be plausible, change here only):
-//    physical and default max speeds per model, AH default 4, AS default 0, QF1–3
-//    meaning (QF1 = version, QF2 = build, QF3 = hardware revision), the voltage
-//    range 4.5–13.5 V, peak/continuous currents and the I²t budget, the EM0
-//    acceleration, and the motor constants (to be replaced by models/ when the
-//    physics engineer's table lands).
+// Provenance of the firmware-only values:
+//  - From the protocol page (reference/lss-protocol.txt): origin 0, angular range
+//    1800, LED 0, gyre 1, AA/AD 100 (units of 10 °/s²), ID 0, baud 115200, no
+//    first position, serial mode, AS/AH ranges.
+//  - From DESIGN.md ("What real host software expects"): FPC 5, MMD 1023,
+//    firmware 370 features.
+//  - ASSUMPTIONS (no public figure found; change here only): AH default 4, AS
+//    default 0, QF = 370 and QF1–3 = version, build, hardware revision (370, 0, 0),
+//    the I²t budget (A²·s above the table's continuous current) and the 20 ms
+//    voltage debounce.
 #include "emulator/servo/model_table.hpp"
 
-#include <array>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <string>
+
+#include "emulator/physics/servo_model.hpp"
 
 namespace lss::servo {
 namespace {
 
-ModelSpec make_st1() {
+/// Firmware-only rows, per model.
+struct FirmwareRow {
+  std::string_view model;
+  std::int32_t firmware_version;
+  double i2t_budget_a2s;  // assumption
+};
+constexpr FirmwareRow kFirmwareRows[] = {
+    {"LSS-ST1", 370, 6.0},
+    {"LSS-HS1", 370, 6.0},
+    {"LSS-HT1", 370, 8.0},
+};
+
+std::int32_t to_i32(double x) { return static_cast<std::int32_t>(std::lround(x)); }
+
+ModelSpec make(const FirmwareRow& fw, const physics::ServoModel& m) {
   ModelSpec s;
-  s.model = "LSS-ST1";
-  s.physical_max_speed_ddeg_s = 3900;  // assumption: ~65 rpm no-load at 12 V
-  s.defaults.max_speed_ddeg_s = 3600;  // assumption: 360 °/s (60 rpm)
-  s.protection.peak_current_a = 2.5;   // assumption
-  s.protection.continuous_current_a = 1.2;
-  s.protection.i2t_budget_a2s = 6.0;
+  s.model = fw.model;
+  s.firmware_version = fw.firmware_version;
+  s.firmware_detail[0] = fw.firmware_version;
+  s.firmware_detail[1] = 0;
+  s.firmware_detail[2] = 0;
+  s.physical_max_speed_ddeg_s = to_i32(m.ref_no_load_speed_12v_rad_s * 180.0 / std::numbers::pi * 10.0);
+  s.defaults.max_speed_ddeg_s = to_i32(m.default_max_speed_deg_s * 10.0);
+  s.protection.case_temp_limit_dc = to_i32(m.max_case_temp_c * 10.0);
+  s.protection.voltage_min_mv = to_i32(m.min_voltage_v * 1000.0);
+  s.protection.voltage_max_mv = to_i32(m.max_voltage_v * 1000.0);
+  s.protection.peak_current_a = m.peak_current_a;
+  s.protection.peak_current_time_us = to_i32(m.peak_current_time_s * 1e6);
+  s.protection.continuous_current_a = m.continuous_current_a;
+  s.protection.i2t_budget_a2s = fw.i2t_budget_a2s;
+  s.motor.resistance_ohm = m.r25_ohm;
+  s.motor.ke_v_s_rad = m.ke_v_s_rad;
+  s.motor.duty_limit = m.duty_limit;
   return s;
 }
 
-ModelSpec make_hs1() {
-  ModelSpec s;
-  s.model = "LSS-HS1";
-  s.physical_max_speed_ddeg_s = 10000;  // assumption: high-speed gearing, ~2.5× the ST1
-  s.defaults.max_speed_ddeg_s = 9000;
-  s.protection.peak_current_a = 2.5;
-  s.protection.continuous_current_a = 1.2;
-  s.protection.i2t_budget_a2s = 6.0;
-  return s;
-}
-
-ModelSpec make_ht1() {
-  ModelSpec s;
-  s.model = "LSS-HT1";
-  s.physical_max_speed_ddeg_s = 2100;  // assumption: high-torque gearing, ~0.55× the ST1
-  s.defaults.max_speed_ddeg_s = 1800;  // 180 °/s: still well over 100 °/s
-  s.protection.peak_current_a = 3.0;
-  s.protection.continuous_current_a = 1.5;
-  s.protection.i2t_budget_a2s = 8.0;
-  return s;
-}
-
-const std::array<ModelSpec, 3>& table() {
-  static const std::array<ModelSpec, 3> t{make_st1(), make_hs1(), make_ht1()};
+const std::map<std::string, ModelSpec, std::less<>>& table() {
+  static const std::map<std::string, ModelSpec, std::less<>> t = [] {
+    std::map<std::string, ModelSpec, std::less<>> out;
+    const physics::ServoModelTable& phys = physics::ServoModelTable::builtin();
+    for (const FirmwareRow& fw : kFirmwareRows)
+      if (const physics::ServoModel* m = phys.find(fw.model)) out.emplace(std::string(fw.model), make(fw, *m));
+    if (out.empty()) throw physics::PhysicsConfigError("models/servo-models.toml: no LSS-ST1/HS1/HT1 model");
+    return out;
+  }();
   return t;
 }
 
 }  // namespace
 
 const ModelSpec& model_spec(std::string_view model) {
-  for (const ModelSpec& s : table())
-    if (s.model == model) return s;
-  return table()[0];
+  const auto& t = table();
+  if (auto it = t.find(model); it != t.end()) return it->second;
+  if (auto it = t.find(std::string_view("LSS-ST1")); it != t.end()) return it->second;
+  return t.begin()->second;
 }
 
 }  // namespace lss::servo

@@ -1,8 +1,10 @@
 // Per-model facts the firmware needs: factory EEPROM defaults, firmware version
 // numbers, physical speed limits, protection (safe-mode) limits and the motor
-// constants the control law uses. ONE table (model_table.cpp) with provenance;
-// nothing physical is buried in servo.cpp. Until models/ (physics engineer)
-// publishes its data table, the protection and motor rows live here.
+// constants the control law uses. Physical figures (default and no-load speed,
+// protection limits, motor constants) come from THE physics data table,
+// models/servo-models.toml (physics::ServoModelTable::builtin()); the
+// firmware-only figures (versions, I²t budget, debounce, status thresholds)
+// live in model_table.cpp with their provenance. Nothing is buried in servo.cpp.
 #pragma once
 
 #include <cstdint>
@@ -48,14 +50,14 @@ struct ModelSpec {
   std::string_view model;                    ///< "LSS-ST1", "LSS-HS1", "LSS-HT1"
   std::int32_t firmware_version = 370;       ///< QF
   std::int32_t firmware_detail[3] = {370, 0, 0};  ///< QF1, QF2, QF3
-  std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at nominal voltage: SD/WD are capped here
-  std::int32_t full_speed_accel_deg_s2 = 20000;   ///< EM0 "no profile": motor-limited acceleration
+  std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at 12 V: SD/WD are capped here
   FactoryDefaults defaults;
   ProtectionLimits protection;
   ControllerMotor motor;                     ///< constants the control law needs
 };
 
-/// The spec of a model; unknown names get the LSS-ST1 row.
+/// The spec of a model; unknown names get the LSS-ST1 row. Throws
+/// physics::PhysicsConfigError if the embedded physics table is unusable.
 const ModelSpec& model_spec(std::string_view model);
 
 /// Detection thresholds of the status logic (Q 2, 7, 8, 9), firmware-internal choices.

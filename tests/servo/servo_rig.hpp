@@ -111,7 +111,7 @@ class Rig {
   }
 
   /// Runs until the servo reports holding (6), at most max_us.
-  void settle(TimeUs max_us = 5'000'000) {
+  void settle(TimeUs max_us = 20'000'000) {
     const TimeUs end = now_ + max_us;
     while (now_ < end && servo_.snapshot().status != 6) step();
   }

@@ -7,10 +7,17 @@
 
 #include <climits>
 
+#include "emulator/servo/model_table.hpp"
 #include "servo_rig.hpp"
 
 namespace lss::servo::test {
 namespace {
+
+/// Factory max speed of a model, from the data table (never a number buried in a test).
+int factory_sd(const char* model = "LSS-ST1") { return model_spec(model).defaults.max_speed_ddeg_s; }
+std::string qsd(int ddeg_s) { return "*0QSD" + std::to_string(ddeg_s); }
+constexpr int kFromTableSd = -1000001;  // ConfigRow.factory: the table's SD (QSD) ...
+constexpr int kFromTableSr = -1000002;  // ... or SR (QSR)
 
 // ------------------------------------------------------------------ power
 
@@ -36,7 +43,7 @@ TEST(ServoPower, OffIsDeafAndPowerOnRebuildsTheSession) {
   EXPECT_FALSE(r.servo().snapshot().powered);
   EXPECT_TRUE(r.silent("#0QSD"));
   r.boot();
-  EXPECT_EQ(r.query("#0QSD"), "*0QSD3600");
+  EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd()));
 }
 
 TEST(ServoPower, ResetIsDeafForTheBootDelayAndRestoresTheSession) {
@@ -243,7 +250,9 @@ struct ConfigRow {
 class ServoConfig : public ::testing::TestWithParam<ConfigRow> {};
 
 TEST_P(ServoConfig, SessionEepromAndReset) {
-  const ConfigRow c = GetParam();
+  ConfigRow c = GetParam();
+  if (c.factory == kFromTableSd) c.factory = factory_sd();
+  if (c.factory == kFromTableSr) c.factory = static_cast<int>(std::lround(factory_sd() / 60.0));
   Rig r;
   r.boot();
   const std::string q = std::string("#0") + c.query;
@@ -269,7 +278,8 @@ TEST_P(ServoConfig, SessionEepromAndReset) {
 INSTANTIATE_TEST_SUITE_P(
     EveryConfigRow, ServoConfig,
     ::testing::Values(ConfigRow{"O", "CO", "QO", 0, 240, -24}, ConfigRow{"AR", "CAR", "QAR", 1800, 2700, 900},
-                      ConfigRow{"SD", "CSD", "QSD", 3600, 1800, 900}, ConfigRow{"SR", "CSR", "QSR", 60, 45, 20},
+                      ConfigRow{"SD", "CSD", "QSD", kFromTableSd, 1200, 900},
+                      ConfigRow{"SR", "CSR", "QSR", kFromTableSr, 45, 20},
                       ConfigRow{"LED", "CLED", "QLED", 0, 3, 5}, ConfigRow{"G", "CG", "QG", 1, -1, -1},
                       ConfigRow{"AS", "CAS", "QAS", 0, -2, 3}, ConfigRow{"AH", "CAH", "QAH", 4, 3, 2},
                       ConfigRow{"AA", "CAA", "QAA", 100, 30, 50}, ConfigRow{"AD", "CAD", "QAD", 100, 8, 15},
@@ -356,7 +366,7 @@ TEST(ServoQueries, IdentityAndFirmware) {
   EXPECT_EQ(reply_value(r.query("#0QF1"), "*0QF"), 370);
   EXPECT_EQ(reply_value(r.query("#0QF2"), "*0QF"), 0);
   EXPECT_EQ(reply_value(r.query("#0QF3"), "*0QF"), 0);
-  EXPECT_EQ(r.query("#0QSD"), "*0QSD9000");
+  EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd("LSS-HS1")));
 }
 
 TEST(ServoQueries, SensorsVoltageTemperatureCurrent) {
@@ -373,7 +383,7 @@ TEST(ServoQueries, SensorsVoltageTemperatureCurrent) {
   EXPECT_EQ(s.voltage_mv, 11200);
   EXPECT_EQ(s.temperature_dc, 564);
   EXPECT_EQ(s.current_ma, 140);
-  EXPECT_EQ(reply_value(r.query("#0QVT"), "*0QVT"), 4500);
+  EXPECT_EQ(reply_value(r.query("#0QVT"), "*0QVT"), model_spec("LSS-ST1").protection.voltage_min_mv);
 }
 
 TEST(ServoQueries, FirstPosition) {
@@ -623,7 +633,7 @@ TEST(ServoMotion, SdModifierIsInDegreesPerSecond) {
   r.send("#0H");
   const MoveTrace t = trace_move(r, "#0D1800SD90");
   EXPECT_NEAR(t.peak_v_deg_s, 90.0, 0.5);
-  EXPECT_EQ(r.query("#0QSD"), "*0QSD3600");  // the modifier is for this move only
+  EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd()));  // the modifier is for this move only
 }
 
 TEST(ServoMotion, SModifierOnPulseIsMicrosecondsPerSecond) {
@@ -868,10 +878,11 @@ TEST(ServoSafeMode, PeakCurrentTooLong) {
   Rig r;
   r.boot();
   r.send("#0H");
-  r.reading().motor_current_a = 2.6;  // above the ST1 peak (2.5 A)
-  r.run_for(400'000);
+  const ProtectionLimits& lim = model_spec("LSS-ST1").protection;
+  r.reading().motor_current_a = lim.peak_current_a + 0.1;
+  r.run_for(lim.peak_current_time_us - 50'000);
   EXPECT_EQ(r.query("#0Q1"), "*0Q0");
-  r.run_for(200'000);
+  r.run_for(100'000);
   EXPECT_EQ(r.query("#0Q1"), "*0Q1");
 }
 
