@@ -819,20 +819,32 @@ struct Servo::Impl {
     physics::DriveCommand cmd = control_step(in, believed, spec.motor, period_s, ctrl);
     cmd.ref_position_rad -= offset_rad;  // the plant's frame: true angle
     if (motion == MotionMode::Limp) cmd.ref_position_rad = sensors.position_rad;
+    // Wheel mode: the ramp is an exact reference too (the kinematic plant follows it;
+    // MuJoCo ignores the flag and follows the duty of the speed loop).
+    if (motion == MotionMode::Wheel && cmd.bridge_enabled) cmd.hold_reference = true;
 
-    update_stuck(now_us, p_ref);
+    update_stuck(now_us, p_ref, v_ref);
     return cmd;
   }
 
-  void update_stuck(TimeUs now_us, double p_ref_deg) {
-    if (motion != MotionMode::Position && motion != MotionMode::FullSpeed) {
-      clear_stuck();
-      return;
+  /// Stuck (8) / blocked (9): the joint stays off its reference for a while
+  /// (position modes: position error; wheel mode: speed error), at full duty = blocked.
+  void update_stuck(TimeUs now_us, double p_ref_deg, double v_ref_deg_s) {
+    const StatusThresholds& th = kStatusThresholds;
+    bool off = false;
+    switch (motion) {
+      case MotionMode::Position:
+        off = std::fabs(p_ref_deg - pos_deg()) > th.stuck_error_deg;
+        break;
+      case MotionMode::FullSpeed:
+        off = std::fabs(p_ref_deg - pos_deg()) > th.stuck_error_deg && std::fabs(vel_deg_s()) < th.free_speed_deg_s;
+        break;
+      case MotionMode::Wheel:
+        off = std::fabs(v_ref_deg_s - vel_deg_s()) > std::max(th.free_speed_deg_s, 0.5 * std::fabs(v_ref_deg_s));
+        break;
+      case MotionMode::Limp:
+        break;
     }
-    const double err = std::fabs(p_ref_deg - pos_deg());
-    const bool off = motion == MotionMode::Position ? err > kStatusThresholds.stuck_error_deg
-                                                    : (err > kStatusThresholds.stuck_error_deg &&
-                                                       std::fabs(vel_deg_s()) < kStatusThresholds.free_speed_deg_s);
     if (!off) {
       clear_stuck();
       return;

@@ -810,6 +810,15 @@ TEST(ServoMotion, StuckAndBlocked) {
   r.send("#0D0");
   r.run_for(600'000);
   EXPECT_EQ(r.query("#0Q"), "*0Q8");
+  r.lock(false);
+  r.settle();
+  r.send("#0MMD1023");
+  r.send("#0WD600");
+  r.run_for(600'000);
+  EXPECT_EQ(r.query("#0Q"), "*0Q4");
+  r.lock(true, 0.97);  // a wheel that cannot turn
+  r.run_for(400'000);
+  EXPECT_EQ(r.query("#0Q"), "*0Q9");
 }
 
 TEST(ServoMotion, ExtremeValuesNeverCrash) {
