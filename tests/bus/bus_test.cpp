@@ -506,3 +506,39 @@ TEST(Persistence, SerialsAndEepromSurviveARecreatedBus) {
   }
   fs::remove_all(dir);
 }
+
+// Bad input never crashes or hangs the bus, and it still answers afterwards.
+TEST(Robustness, RandomBytesAtRandomBaudsThenAClearQuery) {
+  Rig r({0, 5, 254 - 4});
+  std::mt19937 gen(1234);
+  TimeUs t = kBooted;
+  const auto bauds = bus::supported_bauds();
+  for (int burst = 0; burst < 300; ++burst) {
+    std::string junk(gen() % 64, '\0');
+    for (char& c : junk) {
+      const unsigned pick = gen() % 4;
+      c = pick == 0 ? '#' : pick == 1 ? "0123456789"[gen() % 10] : pick == 2 ? "QDLRESTCIBV\r\n "[gen() % 14] : static_cast<char>(gen());
+    }
+    r.send(junk, t, gen() % 8 == 0 ? bauds[gen() % bauds.size()] : 115200);
+    t += 2'000;
+    r.bus->advance_to(t);
+  }
+  // Whatever the junk configured (even a RESET or CB), power-cycle to a known state.
+  for (std::size_t i = 0; i < r.bus->servo_count(); ++i) r.bus->power(i, bus::PowerAction::Off, t);
+  r.memory = servo::MemoryEepromStore{};
+  r.make(r.memory, t);
+  r.out.clear();
+  r.send("#5QID\r", t + kBooted);
+  r.bus->advance_to(t + kBooted + 5000);
+  EXPECT_EQ(r.text(), "*5QID5\r");
+}
+
+TEST(Robustness, TimeGoingBackwardsIsClamped) {
+  Rig r({5});
+  r.bus->advance_to(kBooted + 10'000);
+  r.send("#5QID\r", kBooted);  // earlier than the bus: written now
+  r.bus->advance_to(kBooted + 5'000);
+  r.bus->advance_to(kBooted + 20'000);
+  EXPECT_EQ(r.text(), "*5QID5\r");
+  EXPECT_GE(r.out.front().at, kBooted + 10'000);
+}
