@@ -4,6 +4,7 @@
 // and re-tripping after RESET while still violated, idle QC and QV/QT from physics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -163,6 +164,48 @@ TEST(ServoOnPhysics, BlockedJointReportsBlocked) {
   EXPECT_NEAR(rig.plant().reading(0).motor_current_a, 3.88, 0.4);
   EXPECT_LT(std::abs(rig.plant().reading(0).position_rad), 1e-3);
 }
+
+// At 6 V the ST1 turns at most ~4.7 rad/s (270 °/s): asked for 360 °/s it cannot
+// follow the profile and reports stuck (8), not blocked (it is moving).
+// DISABLED: servo.cpp's update_stuck() calls any off-track servo at full duty
+// blocked (9) without looking at its speed, so this reports 3, 4, 9 (reported to
+// the lead; enable once blocked also requires no motion).
+TEST(ServoOnPhysics, DISABLED_TooFastForTheSupplyReportsStuck) {
+  PhysicsRig rig("LSS-ST1", {.gravity = false}, 6000);
+  rig.boot();
+  rig.send("#0SD3600");
+  rig.send("#0D18000");  // five turns
+  std::vector<int> seen;
+  rig.run_for(2'000'000, [&] {
+    const int s = rig.servo().snapshot().status;
+    if (seen.empty() || seen.back() != s) seen.push_back(s);
+  });
+  EXPECT_NE(std::find(seen.begin(), seen.end(), 8), seen.end()) << ::testing::PrintToString(seen);
+  EXPECT_EQ(std::find(seen.begin(), seen.end(), 9), seen.end()) << ::testing::PrintToString(seen);
+  EXPECT_GT(rig.plant().reading(0).velocity_rad_s, 4.0);
+}
+
+// Every model's factory speed (what the firmware boots with) can be followed at 12 V.
+class ServoDefaultSpeed : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ServoDefaultSpeed, IsFollowedWithoutStuckAt12V) {
+  PhysicsRig rig(GetParam(), {.gravity = false});
+  rig.boot();
+  rig.send("#0D9000");  // 900°
+  std::vector<int> seen;
+  rig.run_for(8'000'000, [&] {
+    const int s = rig.servo().snapshot().status;
+    if (seen.empty() || seen.back() != s) seen.push_back(s);
+  });
+  EXPECT_EQ(seen, (std::vector<int>{3, 4, 5, 6})) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, ServoDefaultSpeed, ::testing::Values("LSS-ST1", "LSS-HS1", "LSS-HT1"),
+                         [](const auto& info) {
+                           std::string s = info.param;
+                           s.erase(std::remove(s.begin(), s.end(), '-'), s.end());
+                           return s;
+                         });
 
 TEST(ServoOnPhysics, IdleCurrentVoltageAndTemperatureComeFromPhysics) {
   PhysicsRig rig("LSS-ST1", {.gravity = false}, 11100);
