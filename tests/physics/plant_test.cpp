@@ -320,6 +320,14 @@ TEST(PlantInput, NonFiniteCommandsAreHarmless) {
   EXPECT_THROW(plant.reading(5), std::out_of_range);
 }
 
+TEST(PlantBus, AnEmptyBusSteps) {
+  test::WarningGuard guard;
+  MujocoPlant plant(PlantConfig{});
+  EXPECT_EQ(plant.joint_count(), 0u);
+  for (int k = 0; k < 10; ++k) plant.step();
+  EXPECT_NEAR(plant.time_s(), 0.01, 1e-12);
+}
+
 TEST(PlantConfigErrors, BadPeriodAndUnknownModelAreRefused) {
   PlantConfig c = single_servo("LSS-ST1");
   c.period_us = 0;
