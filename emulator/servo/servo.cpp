@@ -828,7 +828,8 @@ struct Servo::Impl {
   }
 
   /// Stuck (8) / blocked (9): the joint stays off its reference for a while
-  /// (position modes: position error; wheel mode: speed error), at full duty = blocked.
+  /// (position modes: position error; wheel mode: speed error); at full duty and
+  /// not moving = blocked.
   void update_stuck(TimeUs now_us, double p_ref_deg, double v_ref_deg_s) {
     const StatusThresholds& th = kStatusThresholds;
     bool off = false;
@@ -852,7 +853,10 @@ struct Servo::Impl {
     if (off_track_since_us == kNever) off_track_since_us = now_us;
     if (now_us - off_track_since_us >= kStatusThresholds.stuck_time_us) {
       const double cap = std::clamp(spec.motor.duty_limit, 0.0, 1.0) * std::clamp(session.max_motor_duty, 0, 1023) / 1023.0;
-      blocked = std::fabs(sensors.duty_applied) >= kStatusThresholds.blocked_duty_fraction * cap && cap > 0.0;
+      // Blocked: at full duty and not moving (stalled). Stuck: off track otherwise
+      // (e.g. moving, but slower than the profile asks).
+      const bool full_duty = cap > 0.0 && std::fabs(sensors.duty_applied) >= kStatusThresholds.blocked_duty_fraction * cap;
+      blocked = full_duty && std::fabs(vel_deg_s()) < kStatusThresholds.free_speed_deg_s;
       stuck = !blocked;
     }
   }
