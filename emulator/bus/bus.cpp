@@ -663,6 +663,13 @@ void Bus::power(std::size_t slot, PowerAction action, TimeUs now_us) {
   }
 }
 
+std::size_t Bus::power_id(std::uint8_t id, PowerAction action, TimeUs now_us) {
+  advance_to(now_us);
+  const auto slots = impl_->slots_of_id(id);
+  for (std::size_t slot : slots) power(slot, action, now_us);
+  return slots.size();
+}
+
 bool Bus::powered(std::size_t slot) const { return impl_->slots.at(slot).powered; }
 
 void Bus::set_supply_mv(std::int32_t supply_mv, TimeUs now_us) {

@@ -158,6 +158,8 @@ class Bus {
   /// Powers a servo off, on, or off-and-on at now_us (advances the bus to now_us
   /// first). Off cuts a reply it is sending; On starts the boot silence.
   void power(std::size_t slot, PowerAction action, TimeUs now_us);
+  /// The same for every slot answering `id` now (slots_of_id); returns how many.
+  std::size_t power_id(std::uint8_t id, PowerAction action, TimeUs now_us);
   bool powered(std::size_t slot) const;
 
   /// Environment, forwarded to the plant at now_us.

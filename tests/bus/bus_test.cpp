@@ -244,6 +244,15 @@ TEST(Power, OffCutsAReplyAndCycleBringsBootSilence) {
   EXPECT_EQ(r.text().substr(before), "*5QID5\r");
 }
 
+TEST(Power, ByIdReachesEverySlotWithThatId) {
+  Rig r({5, 5, 6});
+  EXPECT_EQ(r.bus->power_id(5, bus::PowerAction::Off, 1000), 2u);
+  EXPECT_FALSE(r.bus->powered(0));
+  EXPECT_FALSE(r.bus->powered(1));
+  EXPECT_TRUE(r.bus->powered(2));
+  EXPECT_EQ(r.bus->power_id(9, bus::PowerAction::Off, 1000), 0u);
+}
+
 TEST(Environment, IsForwardedToThePlant) {
   Rig r({5});
   r.bus->set_supply_mv(6000, 1000);
