@@ -1,5 +1,5 @@
 // The one place MuJoCo models are compiled (2.2.2 API: the mjVFS struct is ~2 MB,
-// so it lives on the heap) and the process-wide warning handler.
+// so it lives on the heap) and the process-wide warning and error handlers.
 #include "emulator/physics/mujoco_model.hpp"
 
 #include <atomic>
@@ -21,6 +21,10 @@ void on_mujoco_warning(const char* msg) {
   g_last_warning = msg != nullptr ? msg : "";
 }
 
+[[noreturn]] void on_mujoco_error(const char* msg) {
+  throw MujocoFatalError(std::string("MuJoCo fatal error: ") + (msg != nullptr ? msg : "(no message)"));
+}
+
 struct VfsDeleter {
   void operator()(mjVFS* vfs) const {
     mj_deleteVFS(vfs);
@@ -38,7 +42,10 @@ std::string error_text(const char* buffer) {
 
 void install_mujoco_warning_handler() {
   static std::once_flag once;
-  std::call_once(once, [] { mju_user_warning = &on_mujoco_warning; });
+  std::call_once(once, [] {
+    mju_user_warning = &on_mujoco_warning;
+    mju_user_error = &on_mujoco_error;
+  });
 }
 
 std::uint64_t mujoco_warning_count() { return g_warning_count.load(std::memory_order_relaxed); }

@@ -1,10 +1,12 @@
 // RAII ownership of MuJoCo's mjModel/mjData, the one place that loads a model
-// (from memory through a heap mjVFS, or from a file), and the warning handler
-// that counts every MuJoCo warning so tests can fail on any.
+// (from memory through a heap mjVFS, or from a file), the warning handler that
+// counts every MuJoCo warning so tests can fail on any, and the error handler
+// that turns MuJoCo's fatal errors (by default: exit(1)) into an exception.
 #pragma once
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -29,7 +31,17 @@ ModelPtr load_mjcf_text(std::string_view xml, std::string_view name);
 /// Compiles an MJCF file (relative mesh/include paths resolve next to it).
 ModelPtr load_mjcf_file(const std::string& path);
 
-/// Installs the process-wide MuJoCo warning handler (idempotent, thread-safe).
+/// A fatal MuJoCo error (mju_error) raised inside a MuJoCo call. The mjData of that
+/// call is unusable afterwards; the daemon reports it and shuts down cleanly.
+class MujocoFatalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Installs the process-wide MuJoCo handlers (idempotent, thread-safe): warnings
+/// are counted (mujoco_warning_count), fatal errors throw MujocoFatalError
+/// instead of exiting the process. MuJoCo's compiler still reports its own
+/// errors as load errors (it swaps the handler while compiling).
 void install_mujoco_warning_handler();
 /// Warnings MuJoCo reported through mju_warning since the process started.
 std::uint64_t mujoco_warning_count();

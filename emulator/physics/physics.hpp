@@ -64,6 +64,7 @@ class MujocoPlant final : public Plant {
   std::size_t joint_count() const override;
   TimeUs period_us() const override { return period_us_; }
   void command(std::size_t joint, const DriveCommand& cmd) override;
+  /// Throws MujocoFatalError if MuJoCo fails fatally (the world is unusable then).
   void step() override;
   const JointReading& reading(std::size_t joint) const override;
   void set_powered(std::size_t joint, bool powered) override;

@@ -177,6 +177,16 @@ TEST(UserMjcfFile, MissingFileIsAClearError) {
   EXPECT_NE(err.find("/nonexistent/robot.xml"), std::string::npos) << err;
 }
 
+TEST(MujocoHandlers, FatalErrorsThrowInsteadOfExiting) {
+  install_mujoco_warning_handler();
+  EXPECT_THROW(mju_error("test of the handler"), MujocoFatalError);
+  // MuJoCo's compiler keeps reporting its own errors as load errors.
+  EXPECT_THROW(load_mjcf_text("<mujoco><size nstack=\"50\"/><worldbody><body><joint type=\"hinge\"/>"
+                              "<geom size=\"0.1\" mass=\"1\"/></body><body><joint type=\"hinge\"/>"
+                              "<geom size=\"0.1\" mass=\"1\"/></body></worldbody></mujoco>", "tiny stack"),
+               PhysicsConfigError);
+}
+
 TEST(GeneratedMjcf, CompilesForEveryLoadKind) {
   test::WarningGuard guard;
   std::vector<PlantJoint> joints;
