@@ -252,7 +252,7 @@ struct Servo::Impl {
     turn_base_deg = 0.0;
     const double user_deg = to_user_ddeg(pos_deg()) / 10.0;
     const double turns = std::floor((user_deg + 180.0) / 360.0);
-    turn_base_deg = session.gyre * turns * 360.0;
+    turn_base_deg = std::isfinite(turns) ? session.gyre * turns * 360.0 : 0.0;
   }
 
   // ---------------------------------------------------------------- power

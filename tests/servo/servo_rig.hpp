@@ -92,6 +92,15 @@ class Rig {
       return;
     }
     const double old = reading_.position_rad;
+    if (speed_cap_rad_s_ > 0.0 && last_cmd_.bridge_enabled) {  // a motor too weak for the profile
+      const double step_rad = speed_cap_rad_s_ * kPeriodUs * 1e-6;
+      const double want = last_cmd_.ref_position_rad - old;
+      const double moved = std::fabs(want) > step_rad ? std::copysign(step_rad, want) : want;
+      reading_.position_rad = old + moved;
+      reading_.velocity_rad_s = moved / (kPeriodUs * 1e-6);
+      reading_.duty_applied = std::fabs(want) > step_rad ? std::copysign(0.97, want) : last_cmd_.duty;
+      return;
+    }
     if (last_cmd_.bridge_enabled && last_cmd_.hold_reference) {
       reading_.position_rad = last_cmd_.ref_position_rad;
       reading_.velocity_rad_s = last_cmd_.ref_velocity_rad_s;
@@ -127,6 +136,8 @@ class Rig {
   void set_now(TimeUs t) { now_ = t; }
   /// A limp horn turned by hand at this speed.
   void set_free_velocity_deg_s(double v) { free_velocity_rad_s_ = v * kRadPerDeg; }
+  /// The joint turns at most this fast, at full duty when the reference runs away (0: no cap).
+  void set_speed_cap_deg_s(double v) { speed_cap_rad_s_ = v * kRadPerDeg; }
   /// Joint locked: it does not move; the plant reports this duty while driven.
   void lock(bool on, double duty = 0.97) {
     locked_ = on;
@@ -142,6 +153,7 @@ class Rig {
   std::vector<Sent> replies_;
   TimeUs now_ = 0;
   double free_velocity_rad_s_ = 0.0;
+  double speed_cap_rad_s_ = 0.0;
   bool locked_ = false;
   double locked_duty_ = 0.97;
 };

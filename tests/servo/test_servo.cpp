@@ -5,6 +5,7 @@
 // motion (profile shape, T, replanning, wheel, EM0, H, L, CH/CL), status, safe mode.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <climits>
 
 #include "emulator/servo/model_table.hpp"
@@ -819,6 +820,29 @@ TEST(ServoMotion, StuckAndBlocked) {
   r.lock(true, 0.97);  // a wheel that cannot turn
   r.run_for(400'000);
   EXPECT_EQ(r.query("#0Q"), "*0Q9");
+}
+
+TEST(ServoMotion, MovingTooSlowlyForTheProfileIsStuckNotBlocked) {
+  Rig r;
+  r.boot();
+  r.send("#0H");
+  r.set_speed_cap_deg_s(100.0);
+  r.send("#0SD3600");
+  const MoveTrace t = trace_move(r, "#0D18000", 3'000'000);
+  EXPECT_NE(std::find(t.statuses.begin(), t.statuses.end(), 8), t.statuses.end());
+  EXPECT_EQ(std::find(t.statuses.begin(), t.statuses.end(), 9), t.statuses.end());
+}
+
+TEST(ServoMotion, BootWithUnreadableSensorsStaysFinite) {
+  Rig r;
+  r.reading().position_rad = NAN;
+  r.boot();
+  r.reading().position_rad = 0.5;
+  r.run_for(2000);
+  EXPECT_EQ(r.query("#0QD"), "*0QD286");  // 0.5 rad = 28.6°
+  r.send("#0D0");
+  r.settle();
+  EXPECT_EQ(r.query("#0QD"), "*0QD0");
 }
 
 TEST(ServoMotion, ExtremeValuesNeverCrash) {
