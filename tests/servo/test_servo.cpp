@@ -9,6 +9,7 @@
 #include <climits>
 
 #include "emulator/servo/model_table.hpp"
+#include "protocol/command.hpp"
 #include "servo_rig.hpp"
 
 namespace lss::servo::test {
@@ -446,6 +447,43 @@ TEST(ServoQueries, IpeKeptAndReported) {
   r.send("#0IPE7");
   EXPECT_EQ(r.query("#0QIPE"), "*0QIPE7");
   EXPECT_EQ(r.query("#0QIPE1"), "*0QIPE0");
+}
+
+TEST(ServoQueries, EveryQueryRowOfTheTableIsAnswered) {
+  Rig r;
+  r.boot();
+  int rows = 0;
+  for (const protocol::CommandSpec& spec : protocol::command_table()) {
+    if (spec.kind != protocol::Kind::Query) continue;
+    ++rows;
+    protocol::Frame f;
+    f.id = 0;
+    f.spec = &spec;
+    std::vector<std::string> got;
+    r.servo().on_frame(f, r.now(), [&](const protocol::Reply& rep, TimeUs) { got.emplace_back(rep.view()); });
+    ASSERT_EQ(got.size(), 1u) << spec.letters;
+    const std::string want = "*0" + std::string(spec.reply.empty() ? spec.letters : spec.reply);
+    EXPECT_EQ(got[0].rfind(want, 0), 0u) << got[0];
+    EXPECT_EQ(got[0].back(), '\r');
+  }
+  EXPECT_GT(rows, 30);
+}
+
+TEST(ServoQueries, SpeedVariantsDuringAMove) {
+  Rig r;
+  r.boot();
+  r.send("#0H");
+  r.send("#0SD600");
+  r.send("#0D900");
+  r.run_for(500'000);  // cruising at 60 °/s
+  EXPECT_EQ(r.query("#0QSD"), "*0QSD600");
+  EXPECT_EQ(r.query("#0QSD2"), "*0QSD600");
+  EXPECT_EQ(r.query("#0QSD3"), "*0QSD600");
+  EXPECT_EQ(r.query("#0QSR2"), "*0QSR10");
+  EXPECT_EQ(r.query("#0Q"), "*0Q4");
+  r.settle();
+  EXPECT_EQ(r.query("#0QSD3"), "*0QSD0");
+  EXPECT_EQ(r.query("#0QSD2"), "*0QSD0");
 }
 
 TEST(ServoQueries, SnapshotMapsHaveEveryKey) {
