@@ -292,6 +292,11 @@ Json to_json(const bus::BusCounters& c) {
       {"replies_corrupted", c.replies_corrupted},
       {"collisions", c.collisions},
       {"garbage_bytes", c.garbage_bytes},
+      {"replies_delayed", c.replies_delayed},
+      {"replies_truncated", c.replies_truncated},
+      {"noise_bytes", c.noise_bytes},
+      {"host_bytes_overflowed", c.host_bytes_overflowed},
+      {"frames_unheard", c.frames_unheard},
   };
 }
 

@@ -16,7 +16,11 @@ class TcpEndpoint::Session : public std::enable_shared_from_this<Session> {
     boost::system::error_code ec;
     peer_ = socket_.remote_endpoint(ec);
     socket_.set_option(tcp::no_delay(true), ec);
+    // A bounded kernel buffer too, so "not reading" is noticed after ~kSendBufferBytes + the queue.
+    socket_.set_option(asio::socket_base::send_buffer_size(kSendBufferBytes), ec);
   }
+
+  static constexpr int kSendBufferBytes = 64 * 1024;
 
   std::string peer() const {
     std::string h = peer_.address().to_string();

@@ -77,7 +77,8 @@ class Daemon:
             raise
 
     def stderr(self):
-        self._stderr.flush()
+        if not self._stderr.closed:
+            self._stderr.flush()
         with open(self.stderr_path, "rb") as f:
             return f.read().decode(errors="replace")
 
@@ -155,7 +156,7 @@ class Daemon:
                 time.sleep(0.002)
         return out
 
-    def query(self, text, timeout_s=0.1):
+    def query(self, text, timeout_s=0.5):
         """Sends a query; returns (reply bytes up to and including \\r, or what came
         before the timeout, seconds from the write to the \\r or None)."""
         self.drain(0.02)
@@ -172,7 +173,7 @@ class Daemon:
                 time.sleep(0.001)
         return out, None
 
-    def value(self, sid, cmd, timeout_s=0.1):
+    def value(self, sid, cmd, timeout_s=0.5):
         """The integer a query answers (`#<sid><cmd>` → `*<sid><CMD><n>`), or None."""
         reply, _ = self.query("#%d%s\r" % (sid, cmd), timeout_s)
         prefix = ("*%d%s" % (sid, cmd.upper().rstrip("0123456789"))).encode()

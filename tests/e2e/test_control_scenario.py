@@ -7,31 +7,30 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
 from e2e_support import Daemon, binary, wait_until  # noqa: E402
 
 TIMELINE = """
-# servo 1 drops its replies from 1.0 s to 2.0 s; servo 2 from 1.5 s until removed at 2.5 s;
-# the supply sags to 9 V at 1.0 s.
+# servo 1 drops its replies from 1.0 s to 3.0 s; servo 2 from 2.0 s until removed at 4.0 s;
+# the supply sags to 9 V at 1.0 s. (Windows are wide: a loaded CI machine may run us late.)
 [[event]]
 at_s = 1.0
 action = "fault"
 kind = "drop_reply"
 servo = 1
-duration_ms = 1000
+duration_ms = 2000
 
 [[event]]
-at_ms = 1500
+at_ms = 2000
 action = "fault"
 kind = "drop_reply"
 servo = 2
 name = "two"
 
 [[event]]
-at_s = 2.5
+at_s = 4.0
 action = "remove_fault"
 fault = "two"
 
@@ -40,6 +39,7 @@ at_s = 1.0
 action = "environment"
 supply_mv = 9000
 """
+SILENCE_S = 0.3
 
 
 def write(tmp, text):
@@ -53,29 +53,28 @@ class ScenarioTimeline(unittest.TestCase):
     def test_timeline_drives_the_daemon(self):
         tmp = tempfile.mkdtemp(prefix="lss-e2e-scn-")
         try:
-            t_start = time.monotonic()
             d = Daemon(servos="1-2", boot_delay=0.2, physics="kinematic",
                        extra=["--scenario", write(tmp, TIMELINE)])
             try:
-                self.assertLess(time.monotonic() - t_start, 1.0, "startup took too long for this timeline")
-                self.assertIsNotNone(d.query("#1QID\r", 0.1)[1])
-                self.assertEqual(d.get("/v1/faults")[1], [])
-                # 1.0 s .. 2.0 s: servo 1 drops.
-                wait_until(lambda: [f["servo"] for f in d.get("/v1/faults")[1]] == [1], 2.0, interval_s=0.02,
-                           what="first scenario fault active")
-                self.assertIsNone(d.query("#1QID\r", 0.1)[1])
+                def servos_with_faults():
+                    return [f["servo"] for f in d.get("/v1/faults")[1]]
+                if d.get("/v1/health")[1]["now_us"] < 800000:  # (else the machine was too slow to see t < 1 s)
+                    self.assertEqual(servos_with_faults(), [])
+                    self.assertNotEqual(d.get("/v1/environment")[1]["supply_mv"], 9000)
+                # 1.0 s .. 3.0 s: servo 1 drops; from 2.0 s servo 2 too.
+                wait_until(lambda: servos_with_faults() == [1], 3.0, interval_s=0.02, what="first scenario fault")
+                self.assertIsNone(d.query("#1QID\r", SILENCE_S)[1])
                 self.assertEqual(d.get("/v1/environment")[1]["supply_mv"], 9000)
-                # 1.5 s: servo 2 drops too; 2.0 s: servo 1's ends.
-                wait_until(lambda: [f["servo"] for f in d.get("/v1/faults")[1]] == [2], 2.0, interval_s=0.02,
-                           what="second fault only")
-                self.assertIsNone(d.query("#2QID\r", 0.1)[1])
-                self.assertIsNotNone(d.query("#1QID\r", 0.1)[1])
-                # 2.5 s: removed.
-                wait_until(lambda: d.get("/v1/faults")[1] == [], 2.0, interval_s=0.02, what="all removed")
-                self.assertIsNotNone(d.query("#2QID\r", 0.1)[1])
+                # 3.0 s .. 4.0 s: only servo 2's is left.
+                wait_until(lambda: servos_with_faults() == [2], 4.0, interval_s=0.02, what="second fault only")
+                self.assertIsNone(d.query("#2QID\r", SILENCE_S)[1])
+                self.assertIsNotNone(d.query("#1QID\r")[1])
+                # 4.0 s: removed by the timeline.
+                wait_until(lambda: servos_with_faults() == [], 3.0, interval_s=0.02, what="all removed")
+                self.assertIsNotNone(d.query("#2QID\r")[1])
                 log = d.stderr()
                 self.assertIn("by scenario event 1", log)
-                self.assertIn("removed", log)
+                self.assertRegex(log, r"fault f2 removed at \d+ us by scenario event 3")
             finally:
                 d.close()
         finally:

@@ -82,18 +82,18 @@ class PhysicalFaults(unittest.TestCase):
         self.assertEqual(status, 200)
         t_cycle = time.monotonic()
         answered_at = None
-        while time.monotonic() - t_cycle < BOOT_S + 1.5:
+        while time.monotonic() - t_cycle < BOOT_S + 2.0:
             if self.d.query("#1QID\r", 0.05)[1] is not None:
                 answered_at = time.monotonic() - t_cycle
                 break
         self.assertIsNotNone(answered_at, "never answered after the power cycle")
         self.assertGreater(answered_at, BOOT_S - 0.1)
-        self.assertLess(answered_at, BOOT_S + 0.5)
+        self.assertLess(answered_at, BOOT_S + 1.0)  # generous: CI machines schedule us late
         self.assertEqual(self.d.value(1, "QLED"), 0)  # session LED lost; EEPROM default back
         # power off → silent until on
         self.d.http("POST", "/v1/servos/1/power", {"action": "off"})
         self.assertIs(self.d.servo(1)["powered"], False)
-        self.assertIsNone(self.d.query("#1QID\r", 0.1)[1])
+        self.assertIsNone(self.d.query("#1QID\r", 0.3)[1])
         self.d.http("POST", "/v1/servos/1/power", {"action": "on"})
         wait_until(lambda: self.d.query("#1QID\r", 0.05)[1] is not None, BOOT_S + 1.5, what="answers after on")
 

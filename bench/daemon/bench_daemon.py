@@ -1,0 +1,194 @@
+"""Benchmarks of the lss-emu daemon, each measured beside its baseline in one run.
+See docs/benchmarks.md ("Daemon") for what each figure means and the targets."""
+
+import argparse
+import os
+import re
+import select
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import serial
+
+
+def pct(values, p):
+    s = sorted(values)
+    return s[min(len(s) - 1, int(round(p / 100.0 * (len(s) - 1))))]
+
+
+class Emu:
+    def __init__(self, binary, *args):
+        self.dir = tempfile.mkdtemp(prefix="lss-bench-")
+        self.pty = os.path.join(self.dir, "tty")
+        cmd = [binary, "--pty", self.pty, "--state-dir", os.path.join(self.dir, "state"), "--log-level", "warn"]
+        cmd += list(args)
+        self.t_exec = time.monotonic()
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=open(os.path.join(self.dir, "log"), "wb"))
+        line = b""
+        while not line.endswith(b"\n"):
+            r, _, _ = select.select([self.proc.stdout], [], [], 30)
+            if not r:
+                raise RuntimeError("no READY")
+            b = os.read(self.proc.stdout.fileno(), 1)
+            if not b:
+                raise RuntimeError("exited: " + open(os.path.join(self.dir, "log")).read())
+            line += b
+        self.t_ready = time.monotonic()
+
+    def cpu_s(self):
+        with open("/proc/%d/stat" % self.proc.pid) as f:
+            parts = f.read().rsplit(")", 1)[1].split()
+        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+
+    def rss_kb(self):
+        with open("/proc/%d/status" % self.proc.pid) as f:
+            return int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1))
+
+    def stop(self):
+        self.proc.send_signal(signal.SIGTERM)
+        self.proc.wait(20)
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def open_port(path, baud=115200):
+    return serial.Serial(path, baud, timeout=1.0)
+
+
+def round_trip(port, q=b"#0QD\r"):
+    t0 = time.perf_counter()
+    port.write(q)
+    r = port.read_until(b"\r")
+    return time.perf_counter() - t0, r
+
+
+def wait_answer(port, q=b"#0QID\r"):
+    port.timeout = 0.05
+    for _ in range(400):
+        port.write(q)
+        if port.read_until(b"\r").endswith(b"\r"):
+            port.timeout = 1.0
+            port.reset_input_buffer()
+            return
+    raise RuntimeError("servo never answered")
+
+
+def echo_baseline(n):
+    """A plain pty echo loop: a child process answers each line with a reply of the same size."""
+    master, slave = os.openpty()
+    name = os.ttyname(slave)
+    pid = os.fork()
+    if pid == 0:
+        os.close(slave)
+        buf = b""
+        while True:
+            b = os.read(master, 256)
+            if not b:
+                os._exit(0)
+            buf += b
+            while b"\r" in buf:
+                _, buf = buf.split(b"\r", 1)
+                os.write(master, b"*0QD1234\r")
+    os.close(master)
+    port = serial.Serial(name, 115200, timeout=1.0)
+    for _ in range(50):
+        round_trip(port)
+    rtts = [round_trip(port)[0] for _ in range(n)]
+    port.close()
+    os.close(slave)
+    os.kill(pid, signal.SIGKILL)
+    os.waitpid(pid, 0)
+    return rtts
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args()
+    binary = os.path.join(a.build, "lss-emu")
+    n = 500 if a.quick else 3000
+
+    # 1. Round trip over the pty, fast timing, vs a plain pty echo loop.
+    base = echo_baseline(n)
+    emu = Emu(binary, "--timing", "fast", "--boot-delay", "0.2")
+    ready_s = emu.t_ready - emu.t_exec
+    rss6 = emu.rss_kb()
+    port = open_port(emu.pty)
+    wait_answer(port)
+    for _ in range(50):
+        round_trip(port)
+    fast = [round_trip(port)[0] for _ in range(n)]
+    # 3. Round trips per second in fast mode (sequential, one query in flight).
+    t0 = time.perf_counter()
+    count = 0
+    while time.perf_counter() - t0 < (1.0 if a.quick else 3.0):
+        round_trip(port)
+        count += 1
+    rate = count / (time.perf_counter() - t0)
+    port.close()
+    emu.stop()
+    ratio = statistics.median(fast) / statistics.median(base)
+    print("daemon: pty round trip (fast) median %.1f us, p99 %.1f us; plain pty echo median %.1f us, p99 %.1f us;"
+          " ratio %.2f (target <= 2)" % (statistics.median(fast) * 1e6, pct(fast, 99) * 1e6,
+                                          statistics.median(base) * 1e6, pct(base, 99) * 1e6, ratio))
+    print("daemon: round trips/s (fast, one in flight): %.0f" % rate)
+    print("daemon: exec -> READY %.0f ms (6 servos, MuJoCo); RSS %.1f MiB" % (ready_s * 1e3, rss6 / 1024.0))
+
+    # 2. Added delay in real timing with 251 servos and physics running.
+    emu = Emu(binary, "--servos", "0-250", "--boot-delay", "0.3")
+    ready251 = emu.t_ready - emu.t_exec
+    rss251 = emu.rss_kb()
+    port = open_port(emu.pty)
+    wait_answer(port, b"#250QID\r")
+    time.sleep(0.5)
+    added = []
+    byte_s = 10.0 / 115200
+    latency_s = 150e-6  # BusConfig::reply_latency_us
+    for i in range(n // 2):
+        sid = i % 251
+        q = b"#%dQD\r" % sid
+        rtt, r = round_trip(port, q)
+        if not r.endswith(b"\r"):
+            continue
+        model = (len(q) + len(r)) * byte_s + latency_s
+        added.append(rtt - model)
+        time.sleep(0.002)
+    # 4. CPU with 251 servos idle (physics running, nobody talking).
+    time.sleep(0.5)
+    c0, w0 = emu.cpu_s(), time.monotonic()
+    time.sleep(3.0 if a.quick else 10.0)
+    c1, w1 = emu.cpu_s(), time.monotonic()
+    cpu = (c1 - c0) / (w1 - w0)
+    port.close()
+    emu.stop()
+    # The client's own pty + Python cost is what the echo loop measures; the rest is the emulator's.
+    own = statistics.median(base)
+    net = [x - own for x in added]
+    print("daemon: added delay (real timing, 251 servos, MuJoCo; reply time - wire - 150 us firmware latency) "
+          "median %.0f us, p99 %.0f us, max %.0f us over %d queries; less the echo loop's own round trip: "
+          "median %.0f us, p99 %.0f us (targets: median <= 100, p99 <= 500)" %
+          (statistics.median(added) * 1e6, pct(added, 99) * 1e6, max(added) * 1e6, len(added),
+           statistics.median(net) * 1e6, pct(net, 99) * 1e6))
+    print("daemon: 251 servos idle: %.1f %% of one core; exec -> READY %.0f ms; RSS %.1f MiB" %
+          (cpu * 100, ready251 * 1e3, rss251 / 1024.0))
+
+    bench = os.path.join(a.build, "bench", "physics", "lss_bench_physics")
+    if os.path.exists(bench):
+        out = subprocess.run([bench, "--sizes", "251", "--rounds", "5"], stdout=subprocess.PIPE,
+                             universal_newlines=True).stdout
+        m = re.search(r"bare mj_step\s+([\d.]+) us", out)
+        if m:
+            bare = float(m.group(1)) * 1e-6 * 1000  # 1000 steps per second
+            print("daemon: bare mj_step of the 251-servo model at 1 kHz: %.1f %% of one core; daemon/bare %.2f" %
+                  (bare * 100, cpu / bare))
+    else:
+        print("daemon: (bench/physics not built: no bare MuJoCo figure)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

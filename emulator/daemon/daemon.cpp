@@ -1,0 +1,394 @@
+// Wiring of the daemon: per bus an EEPROM store in <state-dir>/<bus>, a plant
+// (MuJoCo or kinematic), the Bus, a BusDriver and the pty/TCP endpoints; one
+// io_context; READY on stdout; signals; clean shutdown.
+#include "emulator/daemon/daemon.hpp"
+
+#include <sys/prctl.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "emulator/bus/kinematic_plant.hpp"
+#include "emulator/daemon/driver.hpp"
+#include "emulator/daemon/logging.hpp"
+#include "emulator/io/pty.hpp"
+#include "emulator/io/tcp.hpp"
+#include "emulator/physics/physics.hpp"
+#include "emulator/physics/servo_model.hpp"
+#include "emulator/servo/eeprom_store.hpp"
+#include "emulator/servo/servo.hpp"
+
+namespace lss::daemon {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// A store that gives configured initial values to servos it has never seen
+/// (the config file's per-servo `eeprom` table) and persists through `inner`.
+class InitialValuesStore final : public servo::EepromStore {
+ public:
+  InitialValuesStore(servo::EepromStore& inner, std::map<std::uint32_t, servo::EepromImage> initial)
+      : inner_(inner), initial_(std::move(initial)) {}
+  std::optional<servo::EepromImage> load(std::uint32_t serial) override {
+    if (auto img = inner_.load(serial)) return img;
+    auto it = initial_.find(serial);
+    if (it == initial_.end()) return std::nullopt;
+    return it->second;
+  }
+  void save(std::uint32_t serial, const servo::EepromImage& image) override { inner_.save(serial, image); }
+
+ private:
+  servo::EepromStore& inner_;
+  std::map<std::uint32_t, servo::EepromImage> initial_;
+};
+
+std::string ids_text(const std::vector<std::uint8_t>& ids) {
+  std::string s;
+  for (std::size_t i = 0; i < ids.size();) {
+    std::size_t j = i;
+    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
+    if (!s.empty()) s += ",";
+    s += std::to_string(ids[i]);
+    if (j > i) s += "-" + std::to_string(ids[j]);
+    i = j + 1;
+  }
+  return s;
+}
+
+const char* safe_reason_text(std::int32_t r) {
+  switch (r) {
+    case 1: return "current limit";
+    case 2: return "input voltage out of range";
+    case 3: return "temperature limit";
+    default: return "unknown";
+  }
+}
+
+/// One bus and everything around it.
+struct BusRuntime {
+  BusOptions options;
+  std::unique_ptr<servo::FileEepromStore> file_store;
+  std::unique_ptr<InitialValuesStore> store;
+  std::unique_ptr<bus::Bus> bus;
+  std::unique_ptr<BusDriver> driver;
+  std::unique_ptr<io::PtyEndpoint> pty;
+  std::unique_ptr<io::TcpEndpoint> tcp;
+  // Log state: what each slot was at the last look.
+  std::vector<servo::PowerState> last_power;
+  std::vector<std::int32_t> last_safe;
+  TimeUs next_power_look_us = 0;
+  TimeUs next_safe_look_us = 0;
+  std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
+};
+
+class Daemon final : public App {
+ public:
+  explicit Daemon(const Options& options) : options_(options), signals_(io_) {
+    log_ = subsystem_logger("daemon");
+    start_ = Clock::now();
+    for (std::size_t i = 0; i < options_.buses.size(); ++i) build_bus(i);
+  }
+
+  // --- App ---
+  io::asio::io_context& io() override { return io_; }
+  const Options& options() const override { return options_; }
+  std::size_t bus_count() const override { return buses_.size(); }
+  bus::Bus& bus(std::size_t index) override { return *buses_.at(index)->bus; }
+  const BusOptions& bus_options(std::size_t index) const override { return buses_.at(index)->options; }
+  TimeUs sync_now_us(std::size_t index) override { return buses_.at(index)->driver->sync(); }
+  void bus_changed(std::size_t index) override { buses_.at(index)->driver->reschedule(); }
+  void set_ready_field(const std::string& key, const std::string& value) override { ready_extra_[key] = value; }
+  void on_shutdown(std::function<void()> fn) override { shutdown_hooks_.push_back(std::move(fn)); }
+  std::shared_ptr<spdlog::logger> logger(const std::string& name) override { return subsystem_logger(name); }
+
+  int run(const RunHooks& hooks) {
+    // Virtual time 0 is now: building the buses (MuJoCo compiles) does not eat into the boot delay.
+    start_ = Clock::now();
+    for (auto& b : buses_) {
+      if (b->pty) b->pty->start();
+      if (b->tcp) b->tcp->start();
+      b->driver->start(start_);
+    }
+    attach_extensions();
+    signals_.add(SIGINT);
+    signals_.add(SIGTERM);
+    signals_.add(SIGHUP);
+    signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
+      if (ec) return;
+      log_->info("signal {} received: shutting down", sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP");
+      shutdown();
+    });
+    print_ready();
+    print_hint();
+    if (hooks.on_ready) hooks.on_ready(*this);
+    io_.run();
+    log_->info("stopped");
+    return 0;
+  }
+
+ private:
+  void build_bus(std::size_t index) {
+    auto rt = std::make_unique<BusRuntime>();
+    rt->options = options_.buses[index];
+    const BusOptions& bo = rt->options;
+    auto bus_log = subsystem_logger("bus");
+
+    // EEPROMs: <state-dir>/<bus name>/servo-<serial>.json
+    std::filesystem::path dir = std::filesystem::path(options_.state_dir) / bo.name;
+    try {
+      rt->file_store = std::make_unique<servo::FileEepromStore>(dir);
+    } catch (const std::exception& e) {
+      throw StartupError(std::string("state-dir = ") + dir.string() + ": " + e.what());
+    }
+
+    // The bus and its servos.
+    bus::BusConfig bc;
+    bc.name = bo.name;
+    bc.baud = bo.baud;
+    bc.timing = options_.timing == TimingMode::Fast ? bus::Timing::Fast : bus::Timing::Real;
+    bc.boot_delay_us = static_cast<TimeUs>(options_.boot_delay_s * 1e6 + 0.5);
+    bc.seed = options_.seed;
+    std::map<std::uint32_t, servo::EepromImage> initial;
+    for (std::size_t slot = 0; slot < bo.servos.size(); ++slot) {
+      const auto& so = bo.servos[slot];
+      bus::ServoSlotConfig sc;
+      sc.factory_id = so.id;
+      sc.model = so.model;
+      sc.serial = so.serial.value_or(bus::derive_serial(bo.name, slot));
+      if (!so.eeprom.empty()) initial[sc.serial] = so.eeprom;
+      bc.servos.push_back(sc);
+    }
+    rt->store = std::make_unique<InitialValuesStore>(*rt->file_store, std::move(initial));
+
+    std::unique_ptr<physics::Plant> plant;
+    try {
+      plant = make_plant(bo);
+    } catch (const std::exception& e) {
+      throw StartupError(std::string(bo.mjcf.empty() ? "physics" : "mjcf = " + bo.mjcf) + ": " + e.what());
+    }
+    rt->bus = std::make_unique<bus::Bus>(bc, std::move(plant), *rt->store, 0);
+    rt->bus->set_supply_mv(bo.supply_mv, 0);
+    rt->bus->set_ambient_dc(bo.ambient_dc, 0);
+    rt->last_power.assign(bo.servos.size(), servo::PowerState::Off);
+    rt->last_safe.assign(bo.servos.size(), 0);
+
+    rt->driver = std::make_unique<BusDriver>(io_, *rt->bus, start_, subsystem_logger("physics"));
+    BusRuntime* raw = rt.get();
+    rt->driver->set_after_advance([this, raw](TimeUs now) { watch_servos(*raw, now); });
+
+    if (!bo.pty.empty()) {
+      try {
+        rt->pty = std::make_unique<io::PtyEndpoint>(
+            io_, bo.pty, bo.baud, subsystem_logger("pty"),
+            [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+              check_baud(*raw, baud);
+              raw->driver->host_input(bytes, baud);
+            });
+      } catch (const std::exception& e) {
+        throw StartupError(e.what());
+      }
+      rt->driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
+      subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt->pty->slave_path(), bo.baud);
+    }
+    if (!bo.tcp.empty()) {
+      auto a = parse_listen_address(bo.tcp, "tcp", options_.allow_remote);
+      io::asio::ip::tcp::endpoint ep(io::asio::ip::make_address(a.host), a.port);
+      try {
+        rt->tcp = std::make_unique<io::TcpEndpoint>(io_, ep, subsystem_logger("tcp"),
+                                                    [this, raw](std::span<const std::uint8_t> bytes) {
+                                                      raw->driver->host_input(bytes, raw->options.baud);
+                                                    });
+      } catch (const std::exception& e) {
+        throw StartupError(e.what());
+      }
+      rt->driver->add_output([raw](std::span<const std::uint8_t> b) { raw->tcp->send(b); });
+      subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name,
+                                    rt->tcp->local_address(), bo.baud);
+    }
+    bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
+                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == TimingMode::Fast ? "fast" : "real",
+                  options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
+    buses_.push_back(std::move(rt));
+  }
+
+  std::unique_ptr<physics::Plant> make_plant(const BusOptions& bo) {
+    if (options_.physics == PhysicsKind::Kinematic) {
+      bus::KinematicPlantParams p;
+      p.supply_mv = bo.supply_mv;
+      p.ambient_dc = bo.ambient_dc;
+      return std::make_unique<bus::KinematicPlant>(bo.servos.size(), p);
+    }
+    physics::install_mujoco_warning_handler();
+    physics::PlantConfig pc;
+    pc.supply_mv = bo.supply_mv;
+    pc.ambient_dc = bo.ambient_dc;
+    pc.mjcf_path = bo.mjcf;
+    for (const auto& so : bo.servos) {
+      physics::PlantJoint j;
+      j.servo_id = so.id;
+      j.model = so.model;
+      const LoadOptions& l = *so.load;
+      j.load.inertia_kg_m2 = l.inertia_kg_m2;
+      j.load.mass_kg = l.mass_kg;
+      j.load.arm_m = l.arm_m;
+      j.load.friction_nm = l.friction_nm;
+      j.load.gravity = l.gravity;
+      pc.joints.push_back(j);
+    }
+    return std::make_unique<physics::MujocoPlant>(pc);
+  }
+
+  void check_baud(BusRuntime& rt, std::uint32_t host_baud) {
+    for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
+      const auto& s = rt.bus->servo(slot);
+      std::uint32_t sb = s.session_baud();
+      if (sb == host_baud || s.power_state() == servo::PowerState::Off) continue;
+      if (rt.baud_warned.insert({host_baud, sb}).second)
+        subsystem_logger("bus")->warn(
+            "bus {}: the host's tty is at {} baud but servo ID {} (and any other at {}) listens at {} baud: they "
+            "hear garbage and stay silent",
+            rt.options.name, host_baud, s.session_id(), sb, sb);
+    }
+  }
+
+  // Logs servos that finished booting and servos that entered safe mode.
+  void watch_servos(BusRuntime& rt, TimeUs now) {
+    if (now >= rt.next_power_look_us) {
+      rt.next_power_look_us = now + 50'000;
+      std::vector<std::uint8_t> booted;
+      for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
+        auto st = rt.bus->servo(slot).power_state();
+        if (st == servo::PowerState::Serial && rt.last_power[slot] != servo::PowerState::Serial)
+          booted.push_back(rt.bus->servo(slot).session_id());
+        rt.last_power[slot] = st;
+      }
+      if (!booted.empty()) {
+        std::sort(booted.begin(), booted.end());
+        subsystem_logger("servo")->info("bus {}: {} servo{} booted (ID{} {}), listening", rt.options.name,
+                                        booted.size(), booted.size() == 1 ? "" : "s", booted.size() == 1 ? "" : "s",
+                                        ids_text(booted));
+      }
+    }
+    if (now >= rt.next_safe_look_us) {
+      rt.next_safe_look_us = now + 250'000;
+      for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
+        auto snap = rt.bus->servo(slot).snapshot();
+        if (snap.safe_mode_reason != 0 && rt.last_safe[slot] == 0)
+          subsystem_logger("servo")->warn("bus {}: servo ID {} entered safe mode (Q1 = {}: {})", rt.options.name,
+                                          snap.id, snap.safe_mode_reason, safe_reason_text(snap.safe_mode_reason));
+        else if (snap.safe_mode_reason == 0 && rt.last_safe[slot] != 0)
+          subsystem_logger("servo")->info("bus {}: servo ID {} left safe mode", rt.options.name, snap.id);
+        rt.last_safe[slot] = snap.safe_mode_reason;
+      }
+    }
+  }
+
+  void attach_extensions() {
+    if (options_.control.empty() && options_.scenario.empty()) return;
+#ifdef LSS_HAVE_CONTROL
+    try {
+      control::attach(*this);
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
+    }
+#else
+    throw StartupError(std::string(options_.control.empty() ? "scenario" : "control") +
+                       ": this lss-emu was built without the control API");
+#endif
+  }
+
+  void print_ready() {
+    nlohmann::ordered_json j;
+    const BusRuntime& first = *buses_.front();
+    if (first.pty) j["pty"] = first.pty->link_path();
+    if (first.tcp) j["tcp"] = first.tcp->local_address();
+    for (const auto& [k, v] : ready_extra_) j[k] = v;
+    if (buses_.size() > 1) {
+      nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+      for (const auto& b : buses_) {
+        nlohmann::ordered_json e;
+        e["name"] = b->options.name;
+        if (b->pty) e["pty"] = b->pty->link_path();
+        if (b->tcp) e["tcp"] = b->tcp->local_address();
+        arr.push_back(e);
+      }
+      j["buses"] = arr;
+    }
+    std::string line = "READY " + j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    // nlohmann prints {"a":1}; the contract shows {"a": 1} — both are JSON, keep the documented spacing.
+    std::string spaced;
+    bool in_str = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      char c = line[i];
+      spaced += c;
+      if (c == '"' && (i == 0 || line[i - 1] != '\\')) in_str = !in_str;
+      if (!in_str && (c == ':' || c == ',') && i > 5) spaced += ' ';
+    }
+    std::fwrite(spaced.data(), 1, spaced.size(), stdout);
+    std::fputc('\n', stdout);
+    std::fflush(stdout);
+  }
+
+  void print_hint() {
+    const BusRuntime& b = *buses_.front();
+    std::uint8_t id = b.options.servos.front().id;
+    double boot = options_.boot_delay_s;
+    if (b.pty) {
+      log_->info("ready: talk to it with pyserial (servos answer {:.2f} s after start):", boot);
+      log_->info("  python3 -c \"import serial,time; s=serial.Serial('{}', {}, timeout=0.1); time.sleep({:.2f}); "
+                 "s.write(b'#{}QD\\r'); print(s.read_until(b'\\r'))\"",
+                 b.pty->link_path(), b.options.baud, boot, id);
+      log_->info("  or: picocom -b {} --echo {}   (type #{}QD and Enter; quit with Ctrl-A Ctrl-X)", b.options.baud,
+                 b.pty->link_path(), id);
+    } else if (b.tcp) {
+      log_->info("ready: talk to it with pyserial: serial.serial_for_url('socket://{}', timeout=0.1)",
+                 b.tcp->local_address());
+    }
+    log_->info("Ctrl-C stops it (EEPROMs are kept in {})", options_.state_dir);
+  }
+
+  void shutdown() {
+    if (stopping_) return;
+    stopping_ = true;
+    for (auto& fn : shutdown_hooks_) fn();
+    for (auto& b : buses_) {
+      if (b->tcp) b->tcp->close();
+      b->driver->sync();  // what is due goes out before the endpoints close
+      b->driver->stop();
+      if (b->pty) b->pty->close();
+    }
+    // EEPROM writes are synchronous and atomic (FileEepromStore::save): nothing is pending here.
+    signals_.cancel();
+    io_.stop();
+  }
+
+  Options options_;
+  io::asio::io_context io_{1};
+  io::asio::signal_set signals_;
+  std::shared_ptr<spdlog::logger> log_;
+  Clock::time_point start_;
+  std::vector<std::unique_ptr<BusRuntime>> buses_;
+  std::map<std::string, std::string> ready_extra_;
+  std::vector<std::function<void()>> shutdown_hooks_;
+  bool stopping_ = false;
+};
+
+}  // namespace
+
+int run_daemon(const Options& options, const RunHooks& hooks) {
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake-ups within µs, not the default 50 µs slack
+  std::signal(SIGPIPE, SIG_IGN);
+  Daemon d(options);
+  return d.run(hooks);
+}
+
+}  // namespace lss::daemon

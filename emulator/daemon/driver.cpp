@@ -1,0 +1,122 @@
+// Real-time driver: steady clock → virtual time, one timer per bus armed at
+// bus.next_event_us(), bounded catch-up, re-sync when far behind.
+#include "emulator/daemon/driver.hpp"
+
+#include <algorithm>
+
+namespace lss::daemon {
+
+BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point start,
+                     std::shared_ptr<spdlog::logger> log, DriverLimits limits)
+    : io_(io), bus_(bus), start_(start), log_(std::move(log)), limits_(limits), timer_(io) {
+  bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs) {
+    out_.insert(out_.end(), bytes.begin(), bytes.end());
+  });
+}
+
+void BusDriver::add_output(OutputFn fn) { outputs_.push_back(std::move(fn)); }
+
+void BusDriver::start(Clock::time_point start) {
+  start_ = start;
+  stopped_ = false;
+  run_due();
+}
+
+void BusDriver::stop() {
+  stopped_ = true;
+  timer_.cancel();
+  flush();
+}
+
+TimeUs BusDriver::clock_now_us() const {
+  auto since = std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start_).count();
+  return static_cast<TimeUs>(since) - offset_us_;
+}
+
+void BusDriver::flush() {
+  if (out_.empty()) return;
+  for (const auto& fn : outputs_) fn(std::span<const std::uint8_t>(out_.data(), out_.size()));
+  out_.clear();
+}
+
+TimeUs BusDriver::sync() {
+  TimeUs now = clock_now_us();
+  if (now > bus_.now_us()) bus_.advance_to(now);
+  flush();
+  return std::max(now, bus_.now_us());
+}
+
+void BusDriver::host_input(std::span<const std::uint8_t> bytes, std::uint32_t host_baud) {
+  if (stopped_) return;
+  TimeUs now = sync();
+  bus_.host_write(bytes, now, host_baud);
+  bus_.advance_to(now);  // what is due at once (fast timing: frames and replies)
+  flush();
+  arm();
+}
+
+void BusDriver::reschedule() {
+  if (stopped_) return;
+  flush();
+  arm();
+}
+
+void BusDriver::run_due() {
+  if (stopped_) return;
+  ++stats_.wakeups;
+  TimeUs target = clock_now_us();
+  TimeUs lag = target - bus_.now_us();
+  stats_.max_lag_us = std::max(stats_.max_lag_us, lag);
+  if (lag > limits_.resync_lag_us) {
+    offset_us_ += lag;
+    stats_.lost_us += lag;
+    ++stats_.resyncs;
+    log_->warn("bus {}: physics {:.0f} ms behind real time; re-synced (virtual time now runs {:.0f} ms behind the "
+               "wall clock)",
+               bus_.config().name, static_cast<double>(lag) / 1000.0, static_cast<double>(offset_us_) / 1000.0);
+    target = bus_.now_us();
+  } else if (lag > limits_.late_warn_us && target - last_late_log_us_ > 5'000'000) {
+    log_->warn("bus {}: physics behind real time by {:.1f} ms, catching up", bus_.config().name,
+               static_cast<double>(lag) / 1000.0);
+    last_late_log_us_ = target;
+  }
+
+  const auto wall0 = Clock::now();
+  while (bus_.now_us() < target) {
+    bus_.advance_to(std::min(target, bus_.now_us() + limits_.slice_us));
+    flush();
+    if (Clock::now() - wall0 > std::chrono::microseconds(limits_.wall_budget_us)) {
+      // Let endpoints in; come back at once for the rest.
+      catching_up_ = true;
+      io::asio::post(io_, [this] {
+        catching_up_ = false;
+        run_due();
+      });
+      return;
+    }
+  }
+  if (target == bus_.now_us()) bus_.advance_to(target);  // zero-time events queued by the last slice
+  flush();
+  if (after_advance_) after_advance_(bus_.now_us());
+  arm();
+}
+
+void BusDriver::arm() {
+  if (stopped_ || catching_up_) return;
+  TimeUs next = bus_.next_event_us();
+  if (next == kNever) {
+    timer_.cancel();
+    armed_for_ = kNever;
+    return;
+  }
+  if (next == armed_for_) return;  // already waiting for exactly that
+  armed_for_ = next;
+  timer_.expires_at(start_ + std::chrono::microseconds(next + offset_us_));
+  timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec) return;  // cancelled (re-armed or stopped)
+    armed_for_ = kNever;
+    run_due();
+  });
+}
+
+}  // namespace lss::daemon

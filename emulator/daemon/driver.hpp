@@ -1,0 +1,94 @@
+// The real-time driver of one bus: maps the steady clock onto the bus's virtual
+// time and wakes up exactly when the bus next has something to do (a byte
+// finishing on the wire, a physics period, a servo timer). Late wake-ups catch
+// up in bounded slices so endpoints stay served; when the bus falls far behind
+// real time (an overloaded machine) the driver re-syncs: it forgets the lost
+// time, logs a warning and carries on, as MuJoCo's simulate loop does.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <spdlog/logger.h>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/io/asio.hpp"
+#include "emulator/time.hpp"
+
+namespace lss::daemon {
+
+/// Tunables of the driver (defaults suit a 1 ms physics period).
+struct DriverLimits {
+  TimeUs slice_us = 5'000;          ///< virtual time advanced per bus call while catching up
+  TimeUs wall_budget_us = 20'000;   ///< wall time spent catching up before yielding to I/O
+  TimeUs resync_lag_us = 250'000;   ///< further behind than this: forget the lag (warning)
+  TimeUs late_warn_us = 20'000;     ///< behind by more than this: "physics behind" (rate-limited)
+};
+
+/// Counters of the driver (benchmarks, logs).
+struct DriverStats {
+  std::uint64_t wakeups = 0;
+  std::uint64_t resyncs = 0;
+  TimeUs lost_us = 0;          ///< virtual time given up by re-syncs
+  TimeUs max_lag_us = 0;       ///< worst lag seen at a wake-up
+};
+
+class BusDriver {
+ public:
+  using Clock = std::chrono::steady_clock;
+  /// Receives what the bus released, coalesced per wake-up.
+  using OutputFn = std::function<void(std::span<const std::uint8_t>)>;
+
+  /// `start` is virtual time 0 of the bus.
+  BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point start, std::shared_ptr<spdlog::logger> log,
+            DriverLimits limits = {});
+  BusDriver(const BusDriver&) = delete;
+  BusDriver& operator=(const BusDriver&) = delete;
+
+  /// Adds an endpoint that receives every reply byte.
+  void add_output(OutputFn fn);
+  /// Starts the wake-up loop; `start` becomes virtual time 0 (the bus was built at 0).
+  void start(Clock::time_point start);
+  /// Stops waking up (shutdown).
+  void stop();
+
+  /// Virtual time of the clock now (not of the bus).
+  TimeUs clock_now_us() const;
+  /// Advances the bus to the clock's now and returns that time.
+  TimeUs sync();
+  /// Host bytes heard now at host_baud.
+  void host_input(std::span<const std::uint8_t> bytes, std::uint32_t host_baud);
+  /// Re-arms the wake-up after an outside change of the bus.
+  void reschedule();
+
+  const DriverStats& stats() const { return stats_; }
+  /// Called after every wake-up with the virtual time the bus reached (log hooks).
+  void set_after_advance(std::function<void(TimeUs)> fn) { after_advance_ = std::move(fn); }
+
+ private:
+  void run_due();
+  void flush();
+  void arm();
+
+  io::asio::io_context& io_;
+  bus::Bus& bus_;
+  Clock::time_point start_;
+  TimeUs offset_us_ = 0;  // virtual = (steady − start) − offset: grows by the time given up on re-syncs
+  std::shared_ptr<spdlog::logger> log_;
+  DriverLimits limits_;
+  io::asio::steady_timer timer_;
+  std::vector<OutputFn> outputs_;
+  std::vector<std::uint8_t> out_;
+  std::function<void(TimeUs)> after_advance_;
+  TimeUs armed_for_ = kNever;
+  TimeUs last_late_log_us_ = -1'000'000'000;
+  bool catching_up_ = false;
+  bool stopped_ = false;
+  DriverStats stats_;
+};
+
+}  // namespace lss::daemon

@@ -1,0 +1,47 @@
+// lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
+// prints the command table for --list-commands, hands `lss-emu ctl ...` to the
+// control client, and otherwise runs the daemon until SIGINT/SIGTERM.
+#include <cstring>
+#include <iostream>
+
+#include "emulator/daemon/daemon.hpp"
+#include "emulator/daemon/logging.hpp"
+#include "emulator/daemon/options.hpp"
+#include "protocol/command.hpp"
+#include "protocol/markdown.hpp"
+
+#ifdef LSS_HAVE_CONTROL_CTL
+#include "emulator/control/ctl.hpp"
+#endif
+
+int main(int argc, char** argv) {
+  if (argc > 1 && std::strcmp(argv[1], "ctl") == 0) {
+#ifdef LSS_HAVE_CONTROL_CTL
+    return lss::control::run_ctl(argc, argv);
+#else
+    std::cerr << "lss-emu: error: this lss-emu was built without the control client\n";
+    return 2;
+#endif
+  }
+  auto cl = lss::daemon::parse_command_line(argc, argv);
+  if (cl.exit_code) return *cl.exit_code;
+  if (cl.options.list_commands) {
+    std::cout << lss::protocol::command_table_markdown();
+    std::cout.flush();
+    return 0;
+  }
+  if (auto problem = lss::protocol::self_check(); !problem.empty()) {
+    std::cerr << "lss-emu: internal error: command table: " << problem << "\n";
+    return 1;
+  }
+  lss::daemon::setup_logging(cl.options.log_level);
+  try {
+    return lss::daemon::run_daemon(cl.options);
+  } catch (const lss::daemon::StartupError& e) {
+    std::cerr << "lss-emu: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "lss-emu: error: " << e.what() << "\n";
+    return 1;
+  }
+}

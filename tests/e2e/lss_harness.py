@@ -1,0 +1,190 @@
+"""Harness of the end-to-end tests: starts build/lss-emu on an ephemeral pty
+path, a temporary state directory and TCP port 0, reads its READY line, and
+stops it with SIGTERM. Tests talk to it with pyserial exactly as host software
+would. Run with /usr/bin/python3 (Debian's python3-serial)."""
+
+import json
+import os
+import select
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+
+import serial
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DEFAULT_BINARY = os.path.join(HERE, "..", "..", "build", "lss-emu")
+
+
+def binary():
+    """Path of the lss-emu executable under test (LSS_EMU overrides)."""
+    return os.environ.get("LSS_EMU", DEFAULT_BINARY)
+
+
+class StartFailed(Exception):
+    pass
+
+
+class Daemon:
+    """One lss-emu process. Use as a context manager; stop() returns the exit status."""
+
+    def __init__(self, *args, boot_delay=0.3, tcp=True, pty=True, pty_path=None, state_dir=None, workdir=None,
+                 ready_timeout=10.0):
+        self.workdir = workdir or tempfile.mkdtemp(prefix="lss-e2e-")
+        self.own_workdir = workdir is None
+        self.pty_path = (pty_path or os.path.join(self.workdir, "ttyLSS0")) if pty else None
+        self.state_dir = state_dir or os.path.join(self.workdir, "state")
+        self.stderr_path = os.path.join(self.workdir, "stderr.log")
+        cmd = [binary(), "--state-dir", self.state_dir]
+        if pty:
+            cmd += ["--pty", self.pty_path]
+        else:
+            cmd += ["--pty", "none"]
+        if tcp:
+            cmd += ["--tcp", "127.0.0.1:0"]
+        if boot_delay is not None:
+            cmd += ["--boot-delay", str(boot_delay)]
+        cmd += list(args)
+        self.cmd = cmd
+        self.ready_timeout = ready_timeout
+        self.proc = None
+        self.ready = None
+        self.ready_at = None
+        self.exec_at = None
+        self.returncode = None
+
+    def start(self):
+        self._stderr = open(self.stderr_path, "wb")
+        self.exec_at = time.monotonic()
+        self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=self._stderr)
+        line = b""
+        deadline = time.monotonic() + self.ready_timeout
+        while not line.endswith(b"\n"):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.kill()
+                raise StartFailed("no READY line within %.1f s; stderr:\n%s" % (self.ready_timeout, self.log()))
+            r, _, _ = select.select([self.proc.stdout], [], [], left)
+            if r:
+                b = os.read(self.proc.stdout.fileno(), 1)
+                if not b:
+                    self.proc.wait()
+                    raise StartFailed("exited with %s before READY; stderr:\n%s" % (self.proc.returncode, self.log()))
+                line += b
+        self.ready_at = time.monotonic()
+        text = line.decode()
+        if not text.startswith("READY "):
+            self.kill()
+            raise StartFailed("first stdout line is not READY: %r" % text)
+        self.ready_line = text.rstrip("\n")
+        self.ready = json.loads(text[len("READY "):])
+        return self
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        if self.proc and self.proc.poll() is None:
+            self.stop()
+        if self.own_workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def log(self):
+        try:
+            with open(self.stderr_path, "rb") as f:
+                return f.read().decode(errors="replace")
+        except OSError:
+            return ""
+
+    def tcp_address(self):
+        host, port = self.ready["tcp"].rsplit(":", 1)
+        return host, int(port)
+
+    def connect_tcp(self, timeout=2.0, rcvbuf=None):
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        if rcvbuf:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        s.settimeout(timeout)
+        s.connect(self.tcp_address())
+        s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return s
+
+    def open_pty(self, baud=115200, timeout=0.2):
+        return serial.Serial(self.pty_path, baud, timeout=timeout)
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGTERM, timeout=10.0):
+        self.proc.send_signal(sig)
+        try:
+            self.returncode = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise AssertionError("lss-emu did not exit within %.0f s of signal %d" % (timeout, sig))
+        self._stderr.close()
+        self.proc.stdout.close()
+        return self.returncode
+
+    def kill(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        if self.proc:
+            self.proc.stdout.close()
+
+
+def read_reply(port, timeout=0.2):
+    """One reply frame (up to and including b'\\r') from a pyserial port or socket; b'' on timeout."""
+    deadline = time.monotonic() + timeout
+    out = b""
+    while not out.endswith(b"\r"):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return out
+        if isinstance(port, socket.socket):
+            port.settimeout(left)
+            try:
+                b = port.recv(1)
+            except socket.timeout:
+                return out
+            if not b:
+                return out
+        else:
+            port.timeout = left
+            b = port.read(1)
+            if not b:
+                return out
+        out += b
+    return out
+
+
+def query(port, text, timeout=0.2):
+    """Sends one command line (\\r added) and returns the reply text without '\\r', or None."""
+    data = text.encode() + b"\r"
+    if isinstance(port, socket.socket):
+        port.sendall(data)
+    else:
+        port.write(data)
+    r = read_reply(port, timeout)
+    if not r.endswith(b"\r"):
+        return None
+    return r[:-1].decode()
+
+
+def wait_answering(port, servo_id=0, timeout=5.0):
+    """Queries until the servo answers (boot silence over); returns the seconds waited."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if query(port, "#%dQID" % servo_id, timeout=0.05) is not None:
+            return time.monotonic() - t0
+    raise AssertionError("servo %d never answered within %.1f s" % (servo_id, timeout))
+
+
+def run_cli(*args, timeout=10.0):
+    """Runs lss-emu to completion (option errors, --help); returns (status, stdout, stderr)."""
+    p = subprocess.run([binary()] + list(args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
+    return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")

@@ -1,0 +1,98 @@
+"""Bad options and config files exit with status 2 and one clear line naming
+the key and the value; --help lists every option with defaults; --list-commands
+prints the Markdown command table."""
+
+import os
+import tempfile
+import unittest
+
+from lss_harness import Daemon, StartFailed, run_cli
+
+
+class BadOptions(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="lss-e2e-opt-")
+        self.base = ["--state-dir", os.path.join(self.tmp.name, "state"), "--pty",
+                     os.path.join(self.tmp.name, "tty")]
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def config(self, text):
+        path = os.path.join(self.tmp.name, "c.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def assert_exit2(self, args, *fragments):
+        status, out, err = run_cli(*(self.base + args))
+        self.assertEqual(status, 2, "args %s: status %s, stderr %r" % (args, status, err))
+        self.assertEqual(out, "", "nothing on stdout (no READY)")
+        lines = [l for l in err.splitlines() if l.strip()]
+        self.assertEqual(len(lines), 1, "one line expected: %r" % err)
+        for f in fragments:
+            self.assertIn(f, lines[0])
+
+    def test_bad_command_line(self):
+        self.assert_exit2(["--baud", "1234"], "--baud", "1234", "unsupported baud")
+        self.assert_exit2(["--servos", "3-1"], "--servos", "3-1")
+        self.assert_exit2(["--servos", "0-300"], "--servos", "0-300")
+        self.assert_exit2(["--model", "LSS-XX"], "--model", "LSS-XX")
+        self.assert_exit2(["--tcp", "0.0.0.0:0"], "0.0.0.0:0", "--allow-remote")
+        self.assert_exit2(["--tcp", "127.0.0.1"], "127.0.0.1", "HOST:PORT")
+        self.assert_exit2(["--timing", "slow"], "--timing", "slow")
+        self.assert_exit2(["--boot-delay", "-3"], "--boot-delay")
+        self.assert_exit2(["--frobnicate"], "frobnicate")
+
+    def test_bad_config_files(self):
+        self.assert_exit2(["--config", os.path.join(self.tmp.name, "missing.toml")], "missing.toml", "cannot read")
+        self.assert_exit2(["--config", self.config("colour = 3\n")], "colour", "unknown key")
+        self.assert_exit2(["--config", self.config("baud = 1000\n")], "baud = 1000", "unsupported baud")
+        self.assert_exit2(["--config", self.config("servos = \"1,x\"\n")], "servos", "1,x")
+        self.assert_exit2(["--config", self.config("[[bus]]\nwheels = 4\n")], "bus[0].wheels", "unknown key")
+        self.assert_exit2(["--config", self.config("not toml at all\n")], "c.toml", "invalid TOML")
+        self.assert_exit2(["--config", self.config("tcp = \"10.0.0.1:5\"\n")], "10.0.0.1:5", "--allow-remote")
+
+    def test_pty_path_is_a_regular_file(self):
+        path = os.path.join(self.tmp.name, "tty")
+        with open(path, "w") as f:
+            f.write("precious")
+        self.assert_exit2([], path, "not a symlink")
+        with open(path) as f:
+            self.assertEqual(f.read(), "precious")
+
+    def test_stale_link_replaced(self):
+        path = os.path.join(self.tmp.name, "nested", "dir", "tty")
+        os.makedirs(os.path.dirname(path))
+        os.symlink("/dev/pts/does-not-exist", path)
+        with Daemon(workdir=self.tmp.name) as d:
+            pass
+        with Daemon(pty_path=path, workdir=self.tmp.name) as d:
+            self.assertEqual(d.ready["pty"], path)
+            self.assertTrue(os.readlink(path).startswith("/dev/pts/"))
+
+    def test_help_and_list_commands(self):
+        status, out, err = run_cli("--help")
+        self.assertEqual(status, 0)
+        for opt in ["--config", "--pty", "--tcp", "--control", "--servos", "--model", "--baud", "--state-dir",
+                    "--boot-delay", "--mjcf", "--timing", "--seed", "--scenario", "--allow-remote", "--log-level",
+                    "--list-commands", "/tmp/ttyLSS0", "115200", "1.25"]:
+            self.assertIn(opt, out)
+        status, out, err = run_cli("--list-commands")
+        self.assertEqual(status, 0, err)
+        self.assertIn("|", out)
+        self.assertIn("QD", out)
+
+    def test_config_file_drives_the_bus(self):
+        cfg = self.config('baud = 230400\ntiming = "fast"\n[[servo]]\nid = 7\nmodel = "LSS-HT1"\n'
+                          'eeprom = { led = 4 }\n')
+        from lss_harness import query, wait_answering
+        with Daemon("--config", cfg, workdir=self.tmp.name) as d, d.open_pty(230400) as p:
+            wait_answering(p, 7)
+            self.assertEqual(query(p, "#7QMS"), "*7QMSLSS-HT1")
+            self.assertEqual(query(p, "#7QLED"), "*7QLED4")
+            self.assertIsNone(query(p, "#0QID", timeout=0.1))
+
+
+if __name__ == "__main__":
+    unittest.main()
