@@ -99,7 +99,9 @@ class PhysicalFaults(unittest.TestCase):
 
     def test_external_torque_moves_a_limp_joint(self):
         self.d.send("#1L\r")
-        p0 = wait_until(lambda: self.d.value(1, "QD") if self.d.value(1, "Q") == 1 else None, 3.0, what="limp")
+        wait_until(lambda: self.d.value(1, "Q") == 1, 3.0, what="limp (Q 1)")
+        p0 = self.d.value(1, "QD")
+        self.assertIsNotNone(p0)
         fid = self.d.add_fault(kind="external_torque", servo=1, torque_mnm=300)
         wait_until(lambda: (lambda p: p is not None and abs(p - p0) > 100)(self.d.value(1, "QD")), 5.0,
                    what="limp joint pushed away from %d" % p0)
