@@ -3,6 +3,7 @@
 # tests/e2e/CMakeLists.txt when present. Each file is a unittest script run
 # with /usr/bin/python3 against the built daemon ($LSS_EMU). Timing-sensitive
 # (late replies, boot silence), so they run serially.
+include_guard(GLOBAL)
 file(GLOB LSS_CONTROL_E2E_TESTS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_LIST_DIR}/test_control_*.py
   ${CMAKE_CURRENT_LIST_DIR}/test_faults_*.py)
