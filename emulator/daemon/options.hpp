@@ -53,7 +53,7 @@ struct BusOptions {
   std::string model = "LSS-ST1";          ///< default model of its servos
   std::vector<std::uint8_t> ids = {0, 1, 2, 3, 4, 5};
   std::string mjcf;                       ///< empty: generated model
-  std::int32_t supply_mv = 12000;         ///< supply voltage at no load
+  std::int32_t supply_mv = 11100;         ///< supply before sag, mV (3S LiPo nominal, as bus::Environment)
   std::int32_t ambient_dc = 250;          ///< ambient temperature, 0.1 °C
   LoadOptions load;                       ///< default horn load of its servos
   std::vector<ServoOptions> servos;       ///< one per ID, in ID order (filled by finalize)

@@ -9,6 +9,9 @@ if(TARGET lss-emu)
   endforeach()
   # Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
   set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
-  # The control API's and fault injection's tests (emulator/control's owner).
-  include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake OPTIONAL)
+endif()
+
+# The control API's end-to-end tests (emulator/control's engineer owns control.cmake).
+if(TARGET lss-emu AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
 endif()
