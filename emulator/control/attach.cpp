@@ -3,6 +3,7 @@
 // schedules --scenario, adds "control" to the READY line, stops at shutdown.
 #include "emulator/daemon/app.hpp"
 
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -25,7 +26,33 @@ struct Attached {
   std::unique_ptr<ControlServer> server;
   std::unique_ptr<Scenario> scenario;
   std::unique_ptr<ScenarioTimer> timer;
+  // Expiry of faults with a duration happens inside the bus; a slow poll logs it.
+  std::unique_ptr<io::asio::steady_timer> expiry_timer;
+  std::vector<std::map<std::string, TimeUs>> expiring;  ///< per bus: fault id → expires_us
+  bool stopped = false;
 };
+
+constexpr auto kExpiryPoll = std::chrono::milliseconds(100);
+
+void watch_expiry(const std::shared_ptr<Attached>& c) {
+  if (c->stopped) return;
+  for (std::size_t b = 0; b < c->targets.size(); ++b) {
+    ControlTarget& t = *c->targets[b];
+    auto& known = c->expiring[b];
+    const TimeUs now = t.sync_now_us();
+    std::map<std::string, TimeUs> current;
+    for (const auto& f : t.faults())
+      if (f.expires_us) current[f.id] = *f.expires_us;
+    for (const auto& [id, expires] : known)
+      if (!current.count(id) && expires <= now)
+        control_logger()->info("[{}] fault {} expired at {} us (its duration ended)", t.name(), id, expires);
+    known = std::move(current);
+  }
+  c->expiry_timer->expires_after(kExpiryPoll);
+  c->expiry_timer->async_wait([c](const boost::system::error_code& ec) {
+    if (!ec) watch_expiry(c);
+  });
+}
 
 }  // namespace
 
@@ -60,8 +87,13 @@ void attach(daemon::App& app) {
     control_logger()->info("control API listening on {}", c->server->url());
   }
   if (c->timer) c->timer->start();
+  c->expiring.resize(c->targets.size());
+  c->expiry_timer = std::make_unique<io::asio::steady_timer>(app.io());
+  watch_expiry(c);
 
   app.on_shutdown([c] {
+    c->stopped = true;
+    c->expiry_timer->cancel();
     if (c->timer) c->timer->stop();
     if (c->server) c->server->stop();
   });

@@ -136,6 +136,7 @@ class ControlApi(unittest.TestCase):
         fid = self.d.add_fault(kind="drop_reply", servo=1, duration_ms=300)
         self.assertIn(fid, [x["id"] for x in self.d.get("/v1/faults")[1]])
         wait_until(lambda: fid not in [x["id"] for x in self.d.get("/v1/faults")[1]], 3.0, what="expiry")
+        wait_until(lambda: ("fault %s expired" % fid) in self.d.stderr(), 2.0, what="expiry logged")
 
     def test_environment(self):
         status, j = self.d.http("PUT", "/v1/environment", {"supply_mv": 7400})
