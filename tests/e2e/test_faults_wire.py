@@ -137,5 +137,22 @@ class WireFaults(unittest.TestCase):
         wait_until(lambda: self.d.query("#1QID\r", 0.1)[1] is not None, 3.0, what="answers again")
 
 
+class SeededFaults(unittest.TestCase):
+    """The same --seed gives the same random choices: the same corrupted bytes."""
+
+    def corrupted(self, seed):
+        d = Daemon(servos="1", physics="kinematic", extra=["--seed", str(seed)])
+        try:
+            d.add_fault(kind="corrupt_reply", servo=1, bit_flips=6)
+            return [d.query("#1QN\r", 0.5)[0] + d.read_for(0.05) for _ in range(3)]
+        finally:
+            d.close()
+
+    def test_same_seed_same_corruption(self):
+        a, b = self.corrupted(42), self.corrupted(42)
+        self.assertEqual(a, b)
+        self.assertNotEqual(a, self.corrupted(43))
+
+
 if __name__ == "__main__":
     unittest.main()
