@@ -109,6 +109,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--physics-bench", help="lss_bench_physics binary (default: BUILD/bench/physics/)")
     a = ap.parse_args()
     binary = os.path.join(a.build, "lss-emu")
     n = 500 if a.quick else 3000
@@ -177,7 +178,7 @@ def main():
     print("daemon: 251 servos idle: %.1f %% of one core; exec -> READY %.0f ms; RSS %.1f MiB" %
           (cpu * 100, ready251 * 1e3, rss251 / 1024.0))
 
-    bench = os.path.join(a.build, "bench", "physics", "lss_bench_physics")
+    bench = a.physics_bench or os.path.join(a.build, "bench", "physics", "lss_bench_physics")
     if os.path.exists(bench):
         out = subprocess.run([bench, "--sizes", "251", "--rounds", "5"], stdout=subprocess.PIPE,
                              universal_newlines=True).stdout

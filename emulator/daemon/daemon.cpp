@@ -87,6 +87,7 @@ struct BusRuntime {
   std::vector<std::int32_t> last_safe;
   TimeUs next_power_look_us = 0;
   TimeUs next_safe_look_us = 0;
+  std::size_t next_safe_slot = 0;
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
 };
 
@@ -278,17 +279,18 @@ class Daemon final : public App {
                                         ids_text(booted));
       }
     }
-    if (now >= rt.next_safe_look_us) {
-      rt.next_safe_look_us = now + 250'000;
-      for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
-        auto snap = rt.bus->servo(slot).snapshot();
-        if (snap.safe_mode_reason != 0 && rt.last_safe[slot] == 0)
-          subsystem_logger("servo")->warn("bus {}: servo ID {} entered safe mode (Q1 = {}: {})", rt.options.name,
-                                          snap.id, snap.safe_mode_reason, safe_reason_text(snap.safe_mode_reason));
-        else if (snap.safe_mode_reason == 0 && rt.last_safe[slot] != 0)
-          subsystem_logger("servo")->info("bus {}: servo ID {} left safe mode", rt.options.name, snap.id);
-        rt.last_safe[slot] = snap.safe_mode_reason;
-      }
+    // Safe mode: one slot per look (a snapshot is not free), every slot within ~250 ms.
+    if (now >= rt.next_safe_look_us && rt.bus->servo_count() > 0) {
+      const std::size_t n = rt.bus->servo_count();
+      rt.next_safe_look_us = now + std::max<TimeUs>(1'000, 250'000 / static_cast<TimeUs>(n));
+      const std::size_t slot = rt.next_safe_slot++ % n;
+      auto snap = rt.bus->servo(slot).snapshot();
+      if (snap.safe_mode_reason != 0 && rt.last_safe[slot] == 0)
+        subsystem_logger("servo")->warn("bus {}: servo ID {} entered safe mode (Q1 = {}: {})", rt.options.name,
+                                        snap.id, snap.safe_mode_reason, safe_reason_text(snap.safe_mode_reason));
+      else if (snap.safe_mode_reason == 0 && rt.last_safe[slot] != 0)
+        subsystem_logger("servo")->info("bus {}: servo ID {} left safe mode", rt.options.name, snap.id);
+      rt.last_safe[slot] = snap.safe_mode_reason;
     }
   }
 
