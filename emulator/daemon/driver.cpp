@@ -39,8 +39,29 @@ void BusDriver::flush() {
   out_.clear();
 }
 
+TimeUs BusDriver::resync_if_far_behind() {
+  TimeUs target = clock_now_us();
+  TimeUs lag = target - bus_.now_us();
+  stats_.max_lag_us = std::max(stats_.max_lag_us, lag);
+  if (lag > limits_.resync_lag_us) {
+    offset_us_ += lag;
+    stats_.lost_us += lag;
+    ++stats_.resyncs;
+    log_->warn("bus {}: physics {:.0f} ms behind real time; re-synced (virtual time now runs {:.0f} ms behind the "
+               "wall clock)",
+               bus_.config().name, static_cast<double>(lag) / 1000.0, static_cast<double>(offset_us_) / 1000.0);
+    return bus_.now_us();
+  }
+  if (lag > limits_.late_warn_us && target - last_late_log_us_ > 5'000'000) {
+    log_->warn("bus {}: physics behind real time by {:.1f} ms, catching up", bus_.config().name,
+               static_cast<double>(lag) / 1000.0);
+    last_late_log_us_ = target;
+  }
+  return target;
+}
+
 TimeUs BusDriver::sync() {
-  TimeUs now = clock_now_us();
+  TimeUs now = resync_if_far_behind();
   if (now > bus_.now_us()) bus_.advance_to(now);
   flush();
   return std::max(now, bus_.now_us());
@@ -64,22 +85,7 @@ void BusDriver::reschedule() {
 void BusDriver::run_due() {
   if (stopped_) return;
   ++stats_.wakeups;
-  TimeUs target = clock_now_us();
-  TimeUs lag = target - bus_.now_us();
-  stats_.max_lag_us = std::max(stats_.max_lag_us, lag);
-  if (lag > limits_.resync_lag_us) {
-    offset_us_ += lag;
-    stats_.lost_us += lag;
-    ++stats_.resyncs;
-    log_->warn("bus {}: physics {:.0f} ms behind real time; re-synced (virtual time now runs {:.0f} ms behind the "
-               "wall clock)",
-               bus_.config().name, static_cast<double>(lag) / 1000.0, static_cast<double>(offset_us_) / 1000.0);
-    target = bus_.now_us();
-  } else if (lag > limits_.late_warn_us && target - last_late_log_us_ > 5'000'000) {
-    log_->warn("bus {}: physics behind real time by {:.1f} ms, catching up", bus_.config().name,
-               static_cast<double>(lag) / 1000.0);
-    last_late_log_us_ = target;
-  }
+  const TimeUs target = resync_if_far_behind();
 
   const auto wall0 = Clock::now();
   while (bus_.now_us() < target) {
@@ -95,7 +101,6 @@ void BusDriver::run_due() {
       return;
     }
   }
-  if (target == bus_.now_us()) bus_.advance_to(target);  // zero-time events queued by the last slice
   flush();
   if (after_advance_) after_advance_(bus_.now_us());
   arm();

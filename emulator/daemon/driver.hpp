@@ -71,6 +71,8 @@ class BusDriver {
 
  private:
   void run_due();
+  /// The clock's now, after giving up the lag when the bus is too far behind (logged).
+  TimeUs resync_if_far_behind();
   void flush();
   void arm();
 
