@@ -1,0 +1,194 @@
+// Unit tests of the io adapters on real file descriptors (no sleeping: the
+// io_context is polled until the kernel has delivered what was written).
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <spdlog/sinks/null_sink.h>
+#include <spdlog/spdlog.h>
+
+#include "emulator/io/pty.hpp"
+#include "emulator/io/pty_baud.hpp"
+#include "emulator/io/tcp.hpp"
+
+namespace lss::io {
+namespace {
+namespace fs = std::filesystem;
+
+std::shared_ptr<spdlog::logger> quiet() {
+  return std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>());
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("lss-io-test-" + std::to_string(::getpid()) + "-" + std::to_string(n_++));
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  fs::path operator/(const std::string& s) const { return path_ / s; }
+
+ private:
+  fs::path path_;
+  static inline int n_ = 0;
+};
+
+// Waits (poll(2), bounded) until fd is readable; false on timeout.
+bool readable(int fd, int timeout_ms) {
+  pollfd p{fd, POLLIN, 0};
+  return ::poll(&p, 1, timeout_ms) == 1;
+}
+
+TEST(Pty, LinkCreatedInNewParentAndRemovedOnClose) {
+  TempDir dir;
+  asio::io_context io;
+  auto link = (dir / "a/b/tty").string();
+  {
+    PtyEndpoint pty(io, link, 115200, quiet(), [](auto, auto) {});
+    ASSERT_TRUE(fs::is_symlink(link));
+    EXPECT_EQ(fs::read_symlink(link).string(), pty.slave_path());
+    EXPECT_EQ(pty.slave_path().rfind("/dev/pts/", 0), 0u);
+    EXPECT_EQ(pty.host_baud(), 115200u);
+  }
+  EXPECT_FALSE(fs::exists(fs::symlink_status(link)));
+}
+
+TEST(Pty, RefusesARegularFileAndReplacesAStaleLink) {
+  TempDir dir;
+  asio::io_context io;
+  auto file = (dir / "tty").string();
+  std::ofstream(file) << "keep";
+  try {
+    PtyEndpoint pty(io, file, 115200, quiet(), [](auto, auto) {});
+    FAIL() << "a regular file was replaced";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a symlink"), std::string::npos) << e.what();
+  }
+  std::ifstream in(file);
+  std::string text;
+  in >> text;
+  EXPECT_EQ(text, "keep");
+
+  auto link = (dir / "stale").string();
+  fs::create_symlink("/dev/pts/nonexistent", link);
+  PtyEndpoint pty(io, link, 115200, quiet(), [](auto, auto) {});
+  EXPECT_EQ(fs::read_symlink(link).string(), pty.slave_path());
+}
+
+TEST(Pty, HostBytesWithTheirBaudAndRepliesBackRawNoEcho) {
+  TempDir dir;
+  asio::io_context io;
+  std::string got;
+  std::uint32_t baud = 0;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [&](std::span<const std::uint8_t> b, std::uint32_t hb) {
+    got.append(b.begin(), b.end());
+    baud = hb;
+  });
+  pty.start();
+  int client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(client, 0);
+  ASSERT_TRUE(set_tty_baud(client, 250000));
+  ASSERT_EQ(::write(client, "#1QD\r\n", 6), 6);
+  for (int i = 0; i < 200 && got.size() < 6; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(got, "#1QD\r\n");  // no CR/LF mapping
+  EXPECT_EQ(baud, 250000u);
+  EXPECT_FALSE(readable(client, 0)) << "the pty echoed input";
+
+  const std::string reply = "*1QD-15\r";
+  pty.send(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(reply.data()), reply.size()));
+  ASSERT_TRUE(readable(client, 1000));
+  char buf[64] = {};
+  ssize_t n = ::read(client, buf, sizeof buf);
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(n, 0))), reply);
+
+  // A client's close is not an error for the daemon; a new client works.
+  ::close(client);
+  client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(client, 0);
+  got.clear();
+  ASSERT_EQ(::write(client, "#2Q\r", 4), 4);
+  for (int i = 0; i < 200 && got.size() < 4; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(got, "#2Q\r");
+  ::close(client);
+}
+
+TEST(Pty, NobodyReadingNeverBlocks) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  std::vector<std::uint8_t> chunk(4096, 'x');
+  for (int i = 0; i < 256; ++i) pty.send(chunk);  // 1 MiB: far more than a pty buffer
+  EXPECT_GT(pty.dropped_bytes(), 0u);
+}
+
+int connect_to(const asio::ip::tcp::endpoint& ep, int rcvbuf = 0) {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (rcvbuf) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(ep.port());
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+TEST(Tcp, EveryClientSeesEveryReplyAndASlowOneIsDropped) {
+  asio::io_context io;
+  std::string heard;
+  TcpEndpoint tcp(io, {asio::ip::make_address("127.0.0.1"), 0}, quiet(),
+                  [&](std::span<const std::uint8_t> b) { heard.append(b.begin(), b.end()); }, 16 * 1024);
+  tcp.start();
+  ASSERT_NE(tcp.local_endpoint().port(), 0);
+  int a = connect_to(tcp.local_endpoint());
+  int b = connect_to(tcp.local_endpoint(), 4096);
+  ASSERT_GE(a, 0);
+  ASSERT_GE(b, 0);
+  for (int i = 0; i < 200 && tcp.client_count() < 2; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(tcp.client_count(), 2u);
+
+  ASSERT_EQ(::write(a, "#3QD\r", 5), 5);
+  for (int i = 0; i < 200 && heard.size() < 5; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(heard, "#3QD\r");
+
+  const std::string reply = "*3QD0\r";
+  tcp.send(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(reply.data()), reply.size()));
+  io.poll();
+  for (int fd : {a, b}) {
+    ASSERT_TRUE(readable(fd, 1000));
+    char buf[16] = {};
+    EXPECT_EQ(::read(fd, buf, sizeof buf), static_cast<ssize_t>(reply.size()));
+    EXPECT_EQ(std::string(buf), reply);
+  }
+
+  // b stops reading; a keeps reading. b is dropped once its queue passes the bound; a stays.
+  std::vector<std::uint8_t> chunk(1024, 'y');
+  char sink[65536];
+  for (int i = 0; i < 8192 && tcp.client_count() == 2; ++i) {
+    tcp.send(chunk);
+    io.poll();
+    while (readable(a, 0) && ::read(a, sink, sizeof sink) > 0) {
+    }
+  }
+  EXPECT_EQ(tcp.client_count(), 1u) << "a client that never reads was kept";
+  tcp.send(chunk);
+  io.poll();
+  EXPECT_TRUE(readable(a, 1000));
+  ::close(a);
+  ::close(b);
+}
+
+}  // namespace
+}  // namespace lss::io
