@@ -65,6 +65,16 @@ PtyEndpoint::PtyEndpoint(asio::io_context& io, std::string link_path, std::uint3
   char name[256] = {};
   if (::openpty(&master_fd_, &slave_fd_, name, nullptr, nullptr) != 0) throw sys_error("openpty");
   slave_path_ = name;
+  // Watch opens and closes of the slave before anyone can know its name through the link.
+  int ino = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  if (ino >= 0) {
+    if (::inotify_add_watch(ino, slave_path_.c_str(), IN_OPEN | IN_CLOSE) >= 0) {
+      inotify_.assign(ino);
+      clients_known_ = true;
+    } else {
+      ::close(ino);
+    }
+  }
   ::fcntl(master_fd_, F_SETFD, FD_CLOEXEC);
   ::fcntl(slave_fd_, F_SETFD, FD_CLOEXEC);
 
@@ -85,14 +95,6 @@ PtyEndpoint::PtyEndpoint(asio::io_context& io, std::string link_path, std::uint3
 
   install_link(link_path_, slave_path_);
 
-  int ino = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-  if (ino >= 0) {
-    if (::inotify_add_watch(ino, slave_path_.c_str(), IN_OPEN | IN_CLOSE) >= 0) {
-      inotify_.assign(ino);
-    } else {
-      ::close(ino);
-    }
-  }
 }
 
 PtyEndpoint::~PtyEndpoint() { close(); }
@@ -128,28 +130,58 @@ void PtyEndpoint::read_some() {
   });
 }
 
-void PtyEndpoint::watch_clients() {
-  inotify_.async_read_some(asio::buffer(inotify_buf_), [this](const boost::system::error_code& ec, std::size_t n) {
-    if (ec || closed_) return;
-    std::size_t off = 0;
-    while (off + sizeof(inotify_event) <= n) {
-      const auto* ev = reinterpret_cast<const inotify_event*>(inotify_buf_.data() + off);
-      if (ev->mask & IN_OPEN) {
-        ++clients_open_;
-        log_->info("pty {}: client opened it ({} open)", link_path_, clients_open_);
-      }
-      if (ev->mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE)) {
-        if (clients_open_ > 0) --clients_open_;
-        log_->info("pty {}: client closed it ({} open)", link_path_, clients_open_);
-      }
-      off += sizeof(inotify_event) + ev->len;
+void PtyEndpoint::handle_client_events(const char* buf, std::size_t n) {
+  std::size_t off = 0;
+  while (off + sizeof(inotify_event) <= n) {
+    const auto* ev = reinterpret_cast<const inotify_event*>(buf + off);
+    if (ev->mask & IN_Q_OVERFLOW) {
+      clients_known_ = false;  // counts are lost: never drop for "nobody open" again
+      log_->warn("pty {}: lost track of clients (inotify overflow); output always written now", link_path_);
     }
+    if (ev->mask & IN_OPEN) {
+      ++clients_open_;
+      log_->info("pty {}: client opened it ({} open)", link_path_, clients_open_);
+    }
+    if (ev->mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE)) {
+      if (clients_open_ > 0) --clients_open_;
+      log_->info("pty {}: client closed it ({} open)", link_path_, clients_open_);
+    }
+    off += sizeof(inotify_event) + ev->len;
+  }
+}
+
+void PtyEndpoint::drain_client_events() {
+  if (!inotify_.is_open()) return;
+  for (;;) {
+    ssize_t n = ::read(inotify_.native_handle(), inotify_buf_.data(), inotify_buf_.size());
+    if (n > 0) {
+      handle_client_events(inotify_buf_.data(), static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    return;
+  }
+}
+
+void PtyEndpoint::watch_clients() {
+  inotify_.async_wait(asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
+    if (ec || closed_) return;
+    drain_client_events();
     watch_clients();
   });
 }
 
 void PtyEndpoint::send(std::span<const std::uint8_t> bytes) {
   if (closed_ || bytes.empty()) return;
+  if (clients_known_ && clients_open_ == 0) {
+    // A client's open() queues its event before it can write a query, so reading
+    // the events now never loses the reply to a client that just opened the pty.
+    drain_client_events();
+    if (clients_known_ && clients_open_ == 0) {
+      dropped_bytes_ += bytes.size();
+      return;
+    }
+  }
   std::size_t done = 0;
   while (done < bytes.size()) {
     ssize_t n = ::write(master_fd_, bytes.data() + done, bytes.size() - done);

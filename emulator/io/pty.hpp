@@ -34,7 +34,9 @@ class PtyEndpoint {
 
   /// Starts reading host bytes (and watching clients come and go).
   void start();
-  /// Writes to the host without blocking; bytes the pty buffer cannot take are dropped.
+  /// Writes to the host without blocking. Bytes are dropped when no client has
+  /// the pty open (as a closed serial port loses them; a later client never
+  /// reads stale replies) or when the pty buffer is full.
   void send(std::span<const std::uint8_t> bytes);
   /// Stops reading, closes the pty and removes the symlink (idempotent).
   void close();
@@ -44,12 +46,16 @@ class PtyEndpoint {
   const std::string& slave_path() const { return slave_path_; }
   /// Baud currently set on the tty by the host (or initial_baud).
   std::uint32_t host_baud() const;
-  /// Bytes dropped because the pty buffer was full (nobody reading).
+  /// Clients holding the slave open now (inotify), or -1 when that cannot be known.
+  int clients_open() const { return clients_known_ ? clients_open_ : -1; }
+  /// Bytes dropped: nobody had the pty open, or its buffer was full.
   std::uint64_t dropped_bytes() const { return dropped_bytes_; }
 
  private:
   void read_some();
   void watch_clients();
+  void drain_client_events();
+  void handle_client_events(const char* buf, std::size_t n);
 
   std::string link_path_;
   std::string slave_path_;
@@ -61,11 +67,12 @@ class PtyEndpoint {
   asio::posix::stream_descriptor master_;
   asio::posix::stream_descriptor inotify_;
   int clients_open_ = 0;
+  bool clients_known_ = false;  // inotify watch in place and no event lost
   bool dropping_ = false;
   bool closed_ = false;
   std::uint64_t dropped_bytes_ = 0;
   std::array<std::uint8_t, 4096> read_buf_{};
-  std::array<char, 1024> inotify_buf_{};
+  alignas(8) std::array<char, 1024> inotify_buf_{};  // inotify_event records
 };
 
 }  // namespace lss::io

@@ -122,13 +122,40 @@ TEST(Pty, HostBytesWithTheirBaudAndRepliesBackRawNoEcho) {
   ::close(client);
 }
 
+TEST(Pty, RepliesNobodyCouldReadAreNotSeenByALaterClient) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  pty.start();
+  EXPECT_EQ(pty.clients_open(), 0);
+  const std::string stale = "*0QD1\r";
+  pty.send(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(stale.data()), stale.size()));
+  int client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(client, 0);
+  EXPECT_FALSE(readable(client, 0)) << "a stale reply was waiting for the new client";
+  // Sent right after the open (before the daemon's loop saw the open event): delivered.
+  const std::string fresh = "*0QD2\r";
+  pty.send(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(fresh.data()), fresh.size()));
+  EXPECT_EQ(pty.clients_open(), 1);
+  ASSERT_TRUE(readable(client, 1000));
+  char buf[16] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(client, buf, sizeof buf), 0))), fresh);
+  ::close(client);
+  for (int i = 0; i < 100 && pty.clients_open() != 0; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(pty.clients_open(), 0);
+}
+
 TEST(Pty, NobodyReadingNeverBlocks) {
   TempDir dir;
   asio::io_context io;
   PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  int client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);  // open, but never reads
+  ASSERT_GE(client, 0);
   std::vector<std::uint8_t> chunk(4096, 'x');
   for (int i = 0; i < 256; ++i) pty.send(chunk);  // 1 MiB: far more than a pty buffer
   EXPECT_GT(pty.dropped_bytes(), 0u);
+  EXPECT_LT(pty.dropped_bytes(), 256u * 4096u);
+  ::close(client);
 }
 
 int connect_to(const asio::ip::tcp::endpoint& ep, int rcvbuf = 0) {
