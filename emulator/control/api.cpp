@@ -38,7 +38,7 @@ std::optional<std::uint8_t> parse_servo_id(std::string_view s) {
 }
 
 Json bus_json(ControlTarget& bus) {
-  Json j = {{"name", bus.name()}, {"baud", bus.baud()}, {"servo_count", bus.servos().size()},
+  Json j = {{"name", bus.name()}, {"baud", bus.baud()}, {"servo_count", bus.servo_count()},
             {"counters", to_json(bus.counters())}, {"environment", to_json(bus.environment())},
             {"fault_count", bus.faults().size()}};
   return j;

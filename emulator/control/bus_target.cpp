@@ -63,6 +63,8 @@ std::vector<ServoView> BusTarget::servos() const {
   return out;
 }
 
+std::size_t BusTarget::servo_count() const { return bus_.servo_count(); }
+
 std::optional<std::size_t> BusTarget::slot_of(std::uint8_t id) const {
   // The servo's own session ID first (a duplicate_id alias also answers to it on the wire).
   for (std::size_t i = 0; i < bus_.servo_count(); ++i)

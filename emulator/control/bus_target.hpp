@@ -21,6 +21,7 @@ class BusTarget final : public ControlTarget {
   std::uint32_t baud() const override;
   bus::BusCounters counters() const override;
   std::vector<ServoView> servos() const override;
+  std::size_t servo_count() const override;
   std::optional<std::size_t> slot_of(std::uint8_t id) const override;
   ServoView servo(std::size_t slot) const override;
   void power(std::size_t slot, PowerAction action, TimeUs now_us) override;

@@ -77,6 +77,8 @@ class ControlTarget {
 
   /// Every servo, in slot order.
   virtual std::vector<ServoView> servos() const = 0;
+  /// How many servo slots (cheap: no snapshots).
+  virtual std::size_t servo_count() const { return servos().size(); }
   /// The slot of the servo answering to `id` now, or nullopt.
   virtual std::optional<std::size_t> slot_of(std::uint8_t id) const = 0;
   /// The state of one slot.
