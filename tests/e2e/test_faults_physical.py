@@ -67,7 +67,10 @@ class PhysicalFaults(unittest.TestCase):
         self.assertGreater(self.d.value(1, "QV"), 6000)
         status, _ = self.d.http("PUT", "/v1/environment", {"supply_mv": 4000})
         self.assertEqual(status, 200)
-        wait_until(lambda: (lambda v: v is not None and v < 4500)(self.d.value(1, "QV")), 2.0, what="QV below 4.5 V")
+        vt = self.d.value(1, "QVT")  # the servo's low-voltage threshold
+        self.assertIsNotNone(vt)
+        wait_until(lambda: (lambda v: v is not None and v < vt)(self.d.value(1, "QV")), 2.0,
+                   what="QV below the threshold %s mV" % vt)
         wait_until(lambda: self.d.value(1, "Q1") == 2, 3.0, what="safe mode reason 2")
         self.assertEqual(self.d.value(1, "Q"), 10)
         self.d.http("PUT", "/v1/environment", {"supply_mv": 11100})
