@@ -82,6 +82,12 @@ class BadOptions(unittest.TestCase):
         self.assertEqual(status, 0, err)
         self.assertIn("|", out)
         self.assertIn("QD", out)
+        # The README's command table is this output (scripts/update-readme-table.sh regenerates it).
+        readme = open(os.path.join(os.path.dirname(__file__), "..", "..", "README.md")).read()
+        begin, end = "<!-- commands:begin -->\n", "<!-- commands:end -->"
+        self.assertIn(begin, readme)
+        section = readme.split(begin, 1)[1].split(end, 1)[0]
+        self.assertEqual(section, out, "README command table is stale: run scripts/update-readme-table.sh")
 
     def test_config_file_drives_the_bus(self):
         cfg = self.config('baud = 230400\ntiming = "fast"\n[[servo]]\nid = 7\nmodel = "LSS-HT1"\n'
