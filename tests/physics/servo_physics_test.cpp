@@ -167,10 +167,7 @@ TEST(ServoOnPhysics, BlockedJointReportsBlocked) {
 
 // At 6 V the ST1 turns at most ~4.7 rad/s (270 °/s): asked for 360 °/s it cannot
 // follow the profile and reports stuck (8), not blocked (it is moving).
-// DISABLED: servo.cpp's update_stuck() calls any off-track servo at full duty
-// blocked (9) without looking at its speed, so this reports 3, 4, 9 (reported to
-// the lead; enable once blocked also requires no motion).
-TEST(ServoOnPhysics, DISABLED_TooFastForTheSupplyReportsStuck) {
+TEST(ServoOnPhysics, TooFastForTheSupplyReportsStuck) {
   PhysicsRig rig("LSS-ST1", {.gravity = false}, 6000);
   rig.boot();
   rig.send("#0SD3600");
