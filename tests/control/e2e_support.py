@@ -2,100 +2,43 @@
 tests/e2e/test_faults_*.py): start a real lss-emu with a pty and a control port,
 talk LSS through the pty with pyserial and the API over HTTP with urllib.
 
-The daemon binary: $LSS_EMU, else <repo>/build/lss-emu.
+The daemon binary: $LSS_EMU, else <repo>/build/lss-emu (lss_harness.binary).
 """
 import json
 import os
-import select
-import shutil
-import signal
-import subprocess
-import tempfile
+import sys
 import time
 import urllib.error
 import urllib.request
 
-import serial
-
-REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-
-
-def binary():
-    return os.environ.get("LSS_EMU") or os.path.join(REPO, "build", "lss-emu")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "e2e"))
+from lss_harness import Daemon as Process, binary  # noqa: E402,F401  (binary is re-exported)
 
 
 class Daemon:
-    """One lss-emu process with a pty and a control port on 127.0.0.1:0."""
+    """One lss-emu process (tests/e2e/lss_harness.py starts and stops it) with a
+    pty and a control port on 127.0.0.1:0, and the pty already open."""
 
-    def __init__(self, servos="1-3", boot_delay=0.3, extra=(), physics=None, expect_ready=True):
-        self.tmp = tempfile.mkdtemp(prefix="lss-e2e-ctl-")
-        self.pty_path = os.path.join(self.tmp, "ttyLSS")
-        self.boot_delay = boot_delay
-        args = [binary(), "--pty", self.pty_path, "--control", "127.0.0.1:0", "--servos", servos,
-                "--state-dir", os.path.join(self.tmp, "state"), "--boot-delay", str(boot_delay),
-                "--log-level", "info"]
+    def __init__(self, servos="1-3", boot_delay=0.3, extra=(), physics=None):
+        args = ["--control", "127.0.0.1:0", "--servos", servos, "--log-level", "info"]
         if physics:
             args += ["--physics", physics]
         args += list(extra)
-        self.args = args
-        self.stderr_path = os.path.join(self.tmp, "stderr.log")
-        self._stderr = open(self.stderr_path, "wb")
-        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=self._stderr)
-        self.ready = None
-        self.port = None
-        if expect_ready:
-            self.ready = self._wait_ready(20.0)
-            self.url = self.ready["control"]
-            self.port = serial.Serial(self.pty_path, 115200, timeout=0)
-            # Servos listen after the boot delay.
-            time.sleep(boot_delay + 0.2)
-
-    def _wait_ready(self, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        buf = b""
-        while time.monotonic() < deadline:
-            r, _, _ = select.select([self.proc.stdout], [], [], 0.1)
-            if r:
-                chunk = os.read(self.proc.stdout.fileno(), 4096)
-                if not chunk:
-                    break
-                buf += chunk
-                if b"\n" in buf:
-                    line = buf.split(b"\n", 1)[0].decode()
-                    if not line.startswith("READY "):
-                        raise AssertionError("first stdout line is not READY: %r" % line)
-                    return json.loads(line[len("READY "):])
-            if self.proc.poll() is not None:
-                break
-        raise AssertionError("no READY line within %.0f s; stderr:\n%s" % (timeout_s, self.stderr()))
-
-    def wait_exit(self, timeout_s=10.0):
-        try:
-            return self.proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            raise
+        self.process = Process(*args, boot_delay=boot_delay, tcp=False, ready_timeout=20.0).start()
+        self.ready = self.process.ready
+        self.url = self.ready["control"]
+        self.port = self.process.open_pty(timeout=0)
+        # Servos listen after the boot delay.
+        time.sleep(boot_delay + 0.2)
 
     def stderr(self):
-        if not self._stderr.closed:
-            self._stderr.flush()
-        with open(self.stderr_path, "rb") as f:
-            return f.read().decode(errors="replace")
+        return self.process.log()
 
     def close(self):
         if self.port is not None:
             self.port.close()
             self.port = None
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.proc.stdout.close()
-        self._stderr.close()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        self.process.__exit__(None, None, None)
 
     # ---- HTTP -------------------------------------------------------------
     def http(self, method, path, body=None, raw=None):
