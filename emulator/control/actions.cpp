@@ -64,6 +64,13 @@ std::size_t clear_faults_logged(ControlTarget& target, TimeUs now_us, std::strin
   return n;
 }
 
+void set_stored_mode_logged(ControlTarget& target, std::size_t slot, std::int32_t rc_mode, TimeUs now_us,
+                            std::string_view source) {
+  target.set_stored_mode(slot, rc_mode, now_us);
+  control_logger()->info("[{}] stored mode {} for slot {} at {} us by {} (in force after the next power cycle or RESET)",
+                         target.name(), servo_mode_name(rc_mode), slot, now_us, source);
+}
+
 void power_logged(ControlTarget& target, std::size_t slot, PowerAction action, TimeUs now_us, std::string_view source) {
   target.power(slot, action, now_us);
   control_logger()->info("[{}] power {} of slot {} at {} us by {}", target.name(), power_action_name(action), slot, now_us, source);

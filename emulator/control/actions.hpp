@@ -26,6 +26,9 @@ bool remove_fault_logged(ControlTarget& target, const std::string& fault_id, Tim
 std::size_t clear_faults_logged(ControlTarget& target, TimeUs now_us, std::string_view source);
 /// Power off/on/cycle of a slot, logged.
 void power_logged(ControlTarget& target, std::size_t slot, PowerAction action, TimeUs now_us, std::string_view source);
+/// The stored operating mode of a slot (the button menu's choice), logged.
+void set_stored_mode_logged(ControlTarget& target, std::size_t slot, std::int32_t rc_mode, TimeUs now_us,
+                            std::string_view source);
 /// Environment change, logged.
 void environment_logged(ControlTarget& target, const EnvironmentChange& change, TimeUs now_us, std::string_view source);
 

@@ -135,6 +135,15 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
       power_logged(bus, *slot, action, now, "api");
       return {200, to_json(bus.servo(*slot)), {}};
     }
+    if (n == 3 && parts[first + 2] == "mode") {
+      if (method != "POST") return not_allowed("POST");
+      const std::int32_t mode = parse_servo_mode(parse_body(body));
+      TimeUs now = bus.sync_now_us();
+      auto slot = bus.slot_of(*id);
+      if (!slot) return error(404, "no servo with ID " + std::to_string(*id) + " on bus '" + bus.name() + "'");
+      set_stored_mode_logged(bus, *slot, mode, now, "api");
+      return {200, to_json(bus.servo(*slot)), {}};
+    }
     return error(404, "no such endpoint");
   }
 

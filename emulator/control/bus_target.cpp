@@ -80,6 +80,12 @@ void BusTarget::power(std::size_t slot, PowerAction action, TimeUs now_us) {
   changed();
 }
 
+void BusTarget::set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us) {
+  bus_.advance_to(now_us);
+  bus_.servo(slot).set_stored_rc_mode(rc_mode);
+  changed();
+}
+
 Environment BusTarget::environment() const {
   const auto& e = bus_.environment();
   return {e.supply_mv, e.ambient_dc};

@@ -25,6 +25,7 @@ class BusTarget final : public ControlTarget {
   std::optional<std::size_t> slot_of(std::uint8_t id) const override;
   ServoView servo(std::size_t slot) const override;
   void power(std::size_t slot, PowerAction action, TimeUs now_us) override;
+  void set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us) override;
   Environment environment() const override;
   void set_environment(const EnvironmentChange& change, TimeUs now_us) override;
   bus::ActiveFault add_fault(const bus::FaultSpec& spec, TimeUs now_us) override;

@@ -167,6 +167,14 @@ int run_ctl(int argc, char** argv) {
   power->add_option("ACTION", power_action, "off, on or cycle")->required()->check(CLI::IsMember({"off", "on", "cycle"}));
   power->add_option("ID", power_id, "servo ID")->required()->check(CLI::Range(0, 253));
 
+  auto* mode = app.add_subcommand("mode", "store a servo's mode (the button menu): in force after a power cycle");
+  std::string mode_name;
+  int mode_id = 0;
+  mode->add_option("MODE", mode_name, "serial, rc_position or rc_wheel")
+      ->required()
+      ->check(CLI::IsMember({"serial", "rc_position", "rc_wheel"}));
+  mode->add_option("ID", mode_id, "servo ID")->required()->check(CLI::Range(0, 253));
+
   auto* env = app.add_subcommand("env", "show, or set, the supply voltage and ambient temperature");
   std::optional<int> supply_mv, ambient_dc;
   env->add_option("--supply-mv", supply_mv, "supply voltage, mV");
@@ -230,6 +238,11 @@ int run_ctl(int argc, char** argv) {
     method = "POST";
     path = prefix + "/servos/" + std::to_string(power_id) + "/power";
     body = dump(Json{{"action", power_action}});
+    show = Show::Servo;
+  } else if (mode->parsed()) {
+    method = "POST";
+    path = prefix + "/servos/" + std::to_string(mode_id) + "/mode";
+    body = dump(Json{{"mode", mode_name}});
     show = Show::Servo;
   } else if (env->parsed()) {
     path = prefix + "/environment";

@@ -211,6 +211,27 @@ PowerAction parse_power_action(const Json& body, std::string_view field) {
   fail(field, "must be \"off\", \"on\" or \"cycle\", not " + in_quotes(s));
 }
 
+std::int32_t parse_servo_mode(const Json& body) {
+  require_object(body);
+  for (auto it = body.begin(); it != body.end(); ++it)
+    if (it.key() != "mode") fail(it.key(), "unknown field");
+  auto it = body.find("mode");
+  if (it == body.end()) fail("mode", "is required (\"serial\", \"rc_position\" or \"rc_wheel\")");
+  if (!it->is_string()) fail("mode", "must be \"serial\", \"rc_position\" or \"rc_wheel\"");
+  const auto& s = it->get_ref<const std::string&>();
+  for (std::int32_t m = 0; m <= 2; ++m)
+    if (s == servo_mode_name(m)) return m;
+  fail("mode", "must be \"serial\", \"rc_position\" or \"rc_wheel\", not " + in_quotes(s));
+}
+
+std::string_view servo_mode_name(std::int32_t rc_mode) {
+  switch (rc_mode) {
+    case 1: return "rc_position";
+    case 2: return "rc_wheel";
+    default: return "serial";
+  }
+}
+
 EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields) {
   require_object(body);
   EnvironmentChange change;

@@ -66,6 +66,10 @@ Json parse_body(std::string_view text);
 bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_view> extra_fields = {});
 /// {"action": "off"|"on"|"cycle"}. Throws RequestError.
 PowerAction parse_power_action(const Json& body, std::string_view field = "action");
+/// {"mode": "serial" | "rc_position" | "rc_wheel"} → 0, 1, 2 (the CRC values).
+std::int32_t parse_servo_mode(const Json& body);
+/// The name of a stored mode (0, 1, 2) for replies and logs.
+std::string_view servo_mode_name(std::int32_t rc_mode);
 /// {"supply_mv": n, "ambient_dc": n}, at least one. Throws RequestError.
 EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields = {});
 

@@ -85,6 +85,10 @@ class ControlTarget {
   virtual ServoView servo(std::size_t slot) const = 0;
 
   virtual void power(std::size_t slot, PowerAction action, TimeUs now_us) = 0;
+  /// The button menu's mode choice (the emulator has no button): stores the
+  /// operating mode in EEPROM (0 serial, 1 RC position, 2 RC wheel), in force
+  /// from the next power-on or RESET (POST /v1/servos/{id}/mode).
+  virtual void set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us) = 0;
 
   virtual Environment environment() const = 0;
   virtual void set_environment(const EnvironmentChange& change, TimeUs now_us) = 0;

@@ -63,6 +63,19 @@ TEST_F(ApiTest, Power) {
   EXPECT_EQ(call("GET", "/v1/servos/2/power").status, 405u);
 }
 
+TEST_F(ApiTest, StoredModeStandsInForTheButtonMenu) {
+  bus0.now_us = 7000;
+  EXPECT_EQ(call("POST", "/v1/servos/2/mode", R"({"mode":"serial"})").status, 200u);
+  EXPECT_EQ(call("POST", "/v1/servos/2/mode", R"({"mode":"rc_wheel"})").status, 200u);
+  EXPECT_EQ(bus0.log, (std::vector<std::string>{"mode 2 0 @7000", "mode 2 2 @7000"}));
+  auto bad = call("POST", "/v1/servos/2/mode", R"({"mode":"smart"})");
+  EXPECT_EQ(bad.status, 400u);
+  EXPECT_NE(bad.body["error"].get<std::string>().find("'mode'"), std::string::npos);
+  EXPECT_EQ(call("POST", "/v1/servos/2/mode", R"({"mode":"serial","x":1})").status, 400u);
+  EXPECT_EQ(call("POST", "/v1/servos/99/mode", R"({"mode":"serial"})").status, 404u);
+  EXPECT_EQ(call("GET", "/v1/servos/2/mode").status, 405u);
+}
+
 TEST_F(ApiTest, Environment) {
   auto r = call("PUT", "/v1/environment", R"({"supply_mv":5200})");
   EXPECT_EQ(r.status, 200u);

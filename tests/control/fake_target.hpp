@@ -51,6 +51,9 @@ class FakeTarget final : public ControlTarget {
     log.push_back("power " + std::to_string(slot) + " " + std::string(action == PowerAction::Off ? "off" : action == PowerAction::On ? "on" : "cycle") +
                   " @" + std::to_string(t));
   }
+  void set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs t) override {
+    log.push_back("mode " + std::to_string(slot) + " " + std::to_string(rc_mode) + " @" + std::to_string(t));
+  }
   Environment environment() const override { return env_; }
   void set_environment(const EnvironmentChange& c, TimeUs t) override {
     if (c.supply_mv) env_.supply_mv = *c.supply_mv;

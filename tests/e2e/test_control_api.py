@@ -138,6 +138,24 @@ class ControlApi(unittest.TestCase):
         wait_until(lambda: fid not in [x["id"] for x in self.d.get("/v1/faults")[1]], 3.0, what="expiry")
         wait_until(lambda: ("fault %s expired" % fid) in self.d.stderr(), 2.0, what="expiry logged")
 
+    def test_rc_mode_and_back_through_the_stored_mode(self):
+        # CRC1 + RESET: RC mode, deaf to serial even after a power cycle.
+        self.d.send("#3CRC1\r#3RESET\r")
+        wait_until(lambda: self.d.servo(3)["power_state"] == "rc", 3.0, what="RC mode after the reset")
+        self.assertIsNone(self.d.value(3, "QID", timeout_s=0.2))
+        status, _ = self.d.http("POST", "/v1/servos/3/power", {"action": "cycle"})
+        self.assertEqual(status, 200)
+        wait_until(lambda: self.d.servo(3)["power_state"] == "rc", 3.0, what="still RC after a power cycle")
+        self.assertIsNone(self.d.value(3, "QID", timeout_s=0.2))
+        # The button menu's choice, then a power cycle: serial again.
+        status, j = self.d.http("POST", "/v1/servos/3/mode", {"mode": "serial"})
+        self.assertEqual(status, 200, j)
+        self.assertEqual(self.d.http("POST", "/v1/servos/3/power", {"action": "cycle"})[0], 200)
+        wait_until(lambda: self.d.value(3, "QID", timeout_s=0.2) == 3, 5.0, what="serial answers after the cycle")
+        status, j = self.d.http("POST", "/v1/servos/3/mode", {"mode": "smart"})
+        self.assertEqual(status, 400)
+        self.assertIn("'mode'", j["error"])
+
     def test_environment(self):
         status, j = self.d.http("PUT", "/v1/environment", {"supply_mv": 7400})
         self.assertEqual((status, j["supply_mv"]), (200, 7400))
