@@ -14,6 +14,7 @@
 #include <string>
 
 #include "emulator/servo/servo.hpp"
+#include "protocol/bauds.hpp"
 #include "protocol/frame.hpp"
 #include "protocol/parser.hpp"
 #include "protocol/reply.hpp"
@@ -25,8 +26,6 @@ namespace {
 using Ns = std::int64_t;
 constexpr Ns kNeverNs = std::numeric_limits<Ns>::max();
 
-constexpr std::array<std::uint32_t, 11> kBauds{9600,   19200,  38400,  57600,  115200, 230400,
-                                               250000, 460800, 500000, 750000, 921600};
 
 /// Bits on the wire per byte: start bit, 8 data bits, stop bit (8N1).
 constexpr std::int64_t kBitsPerByte = 10;
@@ -111,11 +110,9 @@ std::uint32_t fnv1a(std::string_view s) {
 
 }  // namespace
 
-std::span<const std::uint32_t> supported_bauds() { return kBauds; }
+std::span<const std::uint32_t> supported_bauds() { return protocol::kSupportedBauds; }
 
-bool is_supported_baud(std::uint32_t baud) {
-  return std::find(kBauds.begin(), kBauds.end(), baud) != kBauds.end();
-}
+bool is_supported_baud(std::uint32_t baud) { return protocol::is_supported_baud(baud); }
 
 std::uint32_t derive_serial(std::string_view bus_name, std::size_t slot) {
   // 8 digits like real LSS labels: 1xxxx000 + slot; a bus has at most 255 slots.

@@ -17,20 +17,17 @@
 #include <toml++/toml.h>
 
 #include "emulator/io/asio.hpp"
+#include "emulator/servo/eeprom_keys.hpp"
+#include "protocol/bauds.hpp"
 
 namespace lss::daemon {
 namespace {
 
-constexpr std::array<std::uint32_t, 11> kBauds = {9600,   19200,  38400,  57600,  115200, 230400,
-                                                  250000, 460800, 500000, 750000, 921600};
+constexpr auto& kBauds = protocol::kSupportedBauds;
 constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
-// The firmware's EEPROM keys (emulator/servo/servo.cpp, namespace key): initial values must use them.
-constexpr std::array<std::string_view, 18> kEepromKeys = {
-    "id",           "baud",          "origin_ddeg",       "angular_range_ddeg",    "max_speed_ddeg_s",
-    "led",          "gyre",          "angular_stiffness", "holding_stiffness",     "acceleration",
-    "deceleration", "motion_control", "blink",            "filter_position_count", "max_motor_duty",
-    "ipe",          "rc_mode",       "first_position_ddeg"};
+// The firmware's EEPROM keys: initial values must use them.
+constexpr auto& kEepromKeys = servo::key::kAll;
 
 [[noreturn]] void fail(std::string_view where, std::string_view value, std::string_view problem) {
   std::string msg(where);
@@ -224,11 +221,7 @@ ServoOptions parse_servo(const TomlCtx& c, const toml::table& t, std::string_vie
       for (const auto& [ek, ev] : need_table(c, v, p)) {
         std::string ep = p + "." + std::string(ek.str());
         if (!known_eeprom_key(ek.str()))
-          fail(where_of(c, ep), node_text(ev), "unknown EEPROM key (known: id, baud, origin_ddeg, angular_range_ddeg, "
-                                               "max_speed_ddeg_s, led, gyre, angular_stiffness, holding_stiffness, "
-                                               "acceleration, deceleration, motion_control, blink, "
-                                               "filter_position_count, max_motor_duty, ipe, rc_mode, "
-                                               "first_position_ddeg)");
+          fail(where_of(c, ep), node_text(ev), "unknown EEPROM key (known: " + known_eeprom_keys_text() + ")");
         s.eeprom[std::string(ek.str())] =
             check_range(need_int(c, ev, ep), INT32_MIN, INT32_MAX, where_of(c, ep), node_text(ev), "");
       }
@@ -382,6 +375,12 @@ std::string supported_bauds_text() {
     if (!s.empty()) s += ", ";
     s += std::to_string(b);
   }
+  return s;
+}
+
+std::string known_eeprom_keys_text() {
+  std::string s;
+  for (auto k : kEepromKeys) s += (s.empty() ? "" : ", ") + std::string(k);
   return s;
 }
 

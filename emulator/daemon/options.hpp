@@ -82,8 +82,10 @@ struct Options {
 bool supported_baud(std::uint32_t baud);
 /// "9600, 19200, ..." for messages and --help.
 std::string supported_bauds_text();
-/// EEPROM keys the firmware stores (emulator/servo/servo.cpp, namespace key).
+/// EEPROM keys the firmware stores (emulator/servo/eeprom_keys.hpp).
 bool known_eeprom_key(std::string_view key);
+/// The known EEPROM keys, comma-separated (for error messages).
+std::string known_eeprom_keys_text();
 /// Known model names.
 bool known_model(std::string_view model);
 

@@ -9,9 +9,11 @@
 #include <numbers>
 
 #include "emulator/servo/controller.hpp"
+#include "emulator/servo/eeprom_keys.hpp"
 #include "emulator/servo/model_table.hpp"
 #include "emulator/servo/motion_profile.hpp"
 #include "emulator/servo/protection.hpp"
+#include "protocol/bauds.hpp"
 
 namespace lss::servo {
 namespace {
@@ -31,31 +33,7 @@ constexpr std::int32_t kPulseMin_us = 500;
 constexpr std::int32_t kPulseMax_us = 2500;
 constexpr TimeUs kQidBaseDelay_us = 200;       // QID<n>: 200 µs + id × n µs (firmware 370)
 
-/// Baud rates a servo accepts for CB (the page's list plus firmware 370's two).
-constexpr std::array<std::int32_t, 11> kSupportedBauds = {9600,   19200,  38400,  57600,  115200, 230400,
-                                                          250000, 460800, 500000, 750000, 921600};
 
-// EEPROM keys (the store keeps whatever keys the firmware writes).
-namespace key {
-constexpr const char* kId = "id";
-constexpr const char* kBaud = "baud";
-constexpr const char* kOrigin = "origin_ddeg";
-constexpr const char* kAngularRange = "angular_range_ddeg";
-constexpr const char* kMaxSpeed = "max_speed_ddeg_s";
-constexpr const char* kLed = "led";
-constexpr const char* kGyre = "gyre";
-constexpr const char* kAngularStiffness = "angular_stiffness";
-constexpr const char* kHoldingStiffness = "holding_stiffness";
-constexpr const char* kAcceleration = "acceleration";
-constexpr const char* kDeceleration = "deceleration";
-constexpr const char* kMotionControl = "motion_control";
-constexpr const char* kBlink = "blink";
-constexpr const char* kFilterPositionCount = "filter_position_count";
-constexpr const char* kMaxMotorDuty = "max_motor_duty";
-constexpr const char* kIpe = "ipe";
-constexpr const char* kRcMode = "rc_mode";
-constexpr const char* kFirstPosition = "first_position_ddeg";  // absent = no first position (DIS)
-}  // namespace key
 
 std::int32_t round_i32(double x) {
   if (!std::isfinite(x)) return 0;
@@ -66,7 +44,7 @@ std::int32_t round_i32(double x) {
 }
 
 bool supported_baud(std::int32_t baud) {
-  return std::find(kSupportedBauds.begin(), kSupportedBauds.end(), baud) != kSupportedBauds.end();
+  return protocol::is_supported_baud(baud);
 }
 
 /// The session's configuration values (what actions change, what RESET restores).
