@@ -15,6 +15,11 @@ option(LSS_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(LSS_UNIT_ONLY "Only build and register the unit tests (sanitizer leg)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# g++ 12 at -O3 reports -Wrestrict inside libstdc++'s std::string concatenation
+# (GCC bug 105329, a false positive fixed in g++ 13): keep Release builds clean.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(LSS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -5,5 +5,5 @@
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 "$top/scripts/setup.sh"
-"$top/scripts/build.sh" "$top/build-release" Release -DLSS_BUILD_BENCH=OFF >/dev/null
+LSS_BUILD_TARGET=lss-emu "$top/scripts/build.sh" "$top/build-release" Release -DLSS_BUILD_BENCH=OFF >/dev/null
 exec "$top/build-release/lss-emu" "$@"
