@@ -24,6 +24,7 @@
 #include "emulator/io/tcp.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/physics/servo_model.hpp"
+#include "emulator/physics/threaded_plant.hpp"
 #include "emulator/servo/eeprom_store.hpp"
 #include "emulator/servo/servo.hpp"
 
@@ -245,7 +246,9 @@ class Daemon final : public App {
       j.load.gravity = l.gravity;
       pc.joints.push_back(j);
     }
-    return std::make_unique<physics::MujocoPlant>(pc);
+    // MuJoCo steps on a worker thread in lockstep with the bus (threaded_plant.hpp): the I/O thread
+    // keeps the wire's pace while a large bus steps; results are identical to stepping inline.
+    return std::make_unique<physics::ThreadedPlant>(std::make_unique<physics::MujocoPlant>(pc));
   }
 
   void check_baud(BusRuntime& rt, std::uint32_t host_baud) {

@@ -12,6 +12,7 @@ add_library(lss_physics
   servo_model.cpp
   mujoco_model.cpp
   physics.cpp
+  threaded_plant.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/servo_models_data.cpp)
 target_include_directories(lss_physics PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_physics PUBLIC mujoco::mujoco PRIVATE PkgConfig::TOMLPP)
+target_link_libraries(lss_physics PUBLIC mujoco::mujoco Threads::Threads PRIVATE PkgConfig::TOMLPP)

@@ -4,6 +4,7 @@ lss_add_unit_test(eeprom_store_test SOURCES eeprom_store_test.cpp LIBS lss_eepro
 
 if(TARGET lss_bus)
   lss_add_unit_test(bus_test SOURCES bus_test.cpp LIBS lss_bus lss_eeprom_store)
+  lss_add_unit_test(threaded_bus_test SOURCES threaded_bus_test.cpp LIBS lss_bus lss_eeprom_store lss_physics)
 endif()
 
 if(TARGET lss_bus)
