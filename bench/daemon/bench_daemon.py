@@ -2,6 +2,7 @@
 See docs/benchmarks.md ("Daemon") for what each figure means and the targets."""
 
 import argparse
+import json
 import os
 import re
 import select
@@ -12,6 +13,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.request
 
 import serial
 
@@ -39,6 +41,11 @@ class Emu:
                 raise RuntimeError("exited: " + open(os.path.join(self.dir, "log")).read())
             line += b
         self.t_ready = time.monotonic()
+        self.ready = json.loads(line.decode().split(" ", 1)[1])
+
+    def get(self, path):
+        with urllib.request.urlopen(self.ready["control"] + path, timeout=10) as r:
+            return json.loads(r.read().decode())
 
     def cpu_s(self):
         with open("/proc/%d/stat" % self.proc.pid) as f:
@@ -105,11 +112,43 @@ def echo_baseline(n):
     return rtts
 
 
+class PacedEcho:
+    """The ideal paced echo (bench/daemon/paced_echo.cpp): the real-timing baseline."""
+
+    def __init__(self, binary):
+        self.proc = subprocess.Popen([binary], stdout=subprocess.PIPE)
+        self.pty = self.proc.stdout.readline().decode().strip()
+
+    def stop(self):
+        self.proc.kill()
+        self.proc.wait(20)
+
+
+def added_delays(port, ids, count):
+    """Reply time minus the wire model (query + reply bytes, firmware latency) of `count` QD queries."""
+    byte_s = 10.0 / 115200
+    latency_s = 150e-6  # BusConfig::reply_latency_us
+    out = []
+    for i in range(count):
+        q = b"#%dQD\r" % ids[i % len(ids)]
+        rtt, r = round_trip(port, q)
+        if r.endswith(b"\r"):
+            out.append(rtt - ((len(q) + len(r)) * byte_s + latency_s))
+        time.sleep(0.002)
+    return out
+
+
+def spread(values):
+    return "median %.0f, p90 %.0f, p99 %.0f, max %.0f us" % (
+        statistics.median(values) * 1e6, pct(values, 90) * 1e6, pct(values, 99) * 1e6, max(values) * 1e6)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--physics-bench", help="lss_bench_physics binary (default: BUILD/bench/physics/)")
+    ap.add_argument("--paced-echo", help="lss_bench_paced_echo binary (default: BUILD/bench/daemon/)")
     a = ap.parse_args()
     binary = os.path.join(a.build, "lss-emu")
     n = 500 if a.quick else 3000
@@ -140,25 +179,28 @@ def main():
     print("daemon: round trips/s (fast, one in flight): %.0f" % rate)
     print("daemon: exec -> READY %.0f ms (6 servos, MuJoCo); RSS %.1f MiB" % (ready_s * 1e3, rss6 / 1024.0))
 
-    # 2. Added delay in real timing with 251 servos and physics running.
-    emu = Emu(binary, "--servos", "0-250", "--boot-delay", "0.3")
+    # 2. Added delay in real timing with 251 servos and physics running, in blocks alternating with
+    #    the ideal paced echo (same client, same machine, same moments), and as the daemon timed it.
+    emu = Emu(binary, "--servos", "0-250", "--boot-delay", "0.3", "--control", "127.0.0.1:0")
     ready251 = emu.t_ready - emu.t_exec
     rss251 = emu.rss_kb()
     port = open_port(emu.pty)
     wait_answer(port, b"#250QID\r")
+    echo_bin = a.paced_echo or os.path.join(a.build, "bench", "daemon", "lss_bench_paced_echo")
+    echo = PacedEcho(echo_bin) if os.path.exists(echo_bin) else None
+    echo_port = open_port(echo.pty) if echo else None
     time.sleep(0.5)
-    added = []
-    byte_s = 10.0 / 115200
-    latency_s = 150e-6  # BusConfig::reply_latency_us
-    for i in range(n // 2):
-        sid = i % 251
-        q = b"#%dQD\r" % sid
-        rtt, r = round_trip(port, q)
-        if not r.endswith(b"\r"):
-            continue
-        model = (len(q) + len(r)) * byte_s + latency_s
-        added.append(rtt - model)
-        time.sleep(0.002)
+    ids = list(range(251))
+    added, ideal = [], []
+    blocks = 6
+    for b in range(blocks):
+        if echo_port:
+            ideal += added_delays(echo_port, ids, n // 2 // blocks)
+        added += added_delays(port, ids, n // 2 // blocks)
+    rt = emu.get("/v1/bus").get("real_time")  # absent in builds before it existed (A/B runs)
+    if echo:
+        echo_port.close()
+        echo.stop()
     # 4. CPU with 251 servos idle (physics running, nobody talking).
     time.sleep(0.5)
     c0, w0 = emu.cpu_s(), time.monotonic()
@@ -167,14 +209,23 @@ def main():
     cpu = (c1 - c0) / (w1 - w0)
     port.close()
     emu.stop()
-    # The client's own pty + Python cost is what the echo loop measures; the rest is the emulator's.
-    own = statistics.median(base)
-    net = [x - own for x in added]
-    print("daemon: added delay (real timing, 251 servos, MuJoCo; reply time - wire - 150 us firmware latency) "
-          "median %.0f us, p99 %.0f us, max %.0f us over %d queries; less the echo loop's own round trip: "
-          "median %.0f us, p99 %.0f us (targets: median <= 100, p99 <= 500)" %
-          (statistics.median(added) * 1e6, pct(added, 99) * 1e6, max(added) * 1e6, len(added),
-           statistics.median(net) * 1e6, pct(net, 99) * 1e6))
+    print("daemon: real timing, 251 servos + MuJoCo, reply time - wire model (query + reply bytes at 10 bits/byte,"
+          " 150 us firmware latency), %d queries:" % len(added))
+    print("daemon:   lss-emu           %s" % spread(added))
+    if ideal:
+        print("daemon:   ideal paced echo  %s   (bench/daemon/paced_echo.cpp: the machine's and the client's share)"
+              % spread(ideal))
+        print("daemon:   lss-emu - ideal   median %+.0f, p90 %+.0f, p99 %+.0f us" % (
+            (statistics.median(added) - statistics.median(ideal)) * 1e6,
+            (pct(added, 90) - pct(ideal, 90)) * 1e6, (pct(added, 99) - pct(ideal, 99)) * 1e6))
+    else:
+        print("daemon:   (bench/daemon not built: no ideal paced echo baseline)")
+    if rt:
+        late = rt["reply_byte_late_us"]
+        print("daemon:   as lss-emu timed its %d reply bytes since start (GET /v1/bus real_time): written after"
+              " their wire time by median %d, p90 %d, p99 %d, max %d us; %d re-sync(s)"
+              " (targets: median <= 100, p99 <= 500)" % (
+                  rt["reply_bytes"], late["p50"], late["p90"], late["p99"], late["max"], rt["resyncs"]))
     print("daemon: 251 servos idle: %.1f %% of one core; exec -> READY %.0f ms; RSS %.1f MiB" %
           (cpu * 100, ready251 * 1e3, rss251 / 1024.0))
 

@@ -41,6 +41,18 @@ Json bus_json(ControlTarget& bus) {
   Json j = {{"name", bus.name()}, {"baud", bus.baud()}, {"servo_count", bus.servo_count()},
             {"counters", to_json(bus.counters())}, {"environment", to_json(bus.environment())},
             {"fault_count", bus.faults().size()}};
+  if (auto rt = bus.real_time()) {
+    j["real_time"] = {{"wakeups", rt->wakeups},
+                      {"resyncs", rt->resyncs},
+                      {"lost_us", rt->lost_us},
+                      {"max_lag_us", rt->max_lag_us},
+                      {"reply_bytes", rt->reply_bytes},
+                      {"reply_byte_late_us",
+                       {{"p50", rt->reply_byte_late_p50_us},
+                        {"p90", rt->reply_byte_late_p90_us},
+                        {"p99", rt->reply_byte_late_p99_us},
+                        {"max", rt->reply_byte_late_max_us}}}};
+  }
   return j;
 }
 

@@ -62,6 +62,21 @@ void attach(daemon::App& app) {
   for (std::size_t i = 0; i < app.bus_count(); ++i) {
     c->targets.push_back(std::make_unique<BusTarget>(
         app.bus(i), [&app, i] { return app.sync_now_us(i); }, [&app, i] { app.bus_changed(i); }));
+    c->targets.back()->set_real_time_source([&app, i] {
+      const daemon::DriverStats& st = app.driver_stats(i);
+      const daemon::LatenessHistogram& late = st.reply_byte_late;
+      RealTimeReport r;
+      r.wakeups = st.wakeups;
+      r.resyncs = st.resyncs;
+      r.lost_us = st.lost_us;
+      r.max_lag_us = st.max_lag_us;
+      r.reply_bytes = late.count();
+      r.reply_byte_late_p50_us = late.percentile_us(0.50);
+      r.reply_byte_late_p90_us = late.percentile_us(0.90);
+      r.reply_byte_late_p99_us = late.percentile_us(0.99);
+      r.reply_byte_late_max_us = late.max_us();
+      return r;
+    });
     c->target_ptrs.push_back(c->targets.back().get());
   }
   const daemon::Options& opts = app.options();

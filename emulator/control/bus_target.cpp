@@ -32,6 +32,10 @@ std::string BusTarget::name() const { return bus_.config().name; }
 TimeUs BusTarget::sync_now_us() { return sync_ ? sync_() : bus_.now_us(); }
 std::uint32_t BusTarget::baud() const { return bus_.config().baud; }
 bus::BusCounters BusTarget::counters() const { return bus_.counters(); }
+std::optional<RealTimeReport> BusTarget::real_time() const {
+  if (!real_time_) return std::nullopt;
+  return real_time_();
+}
 
 ServoView BusTarget::servo(std::size_t slot) const {
   const servo::ServoSnapshot s = bus_.servo(slot).snapshot();

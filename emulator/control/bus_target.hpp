@@ -32,12 +32,16 @@ class BusTarget final : public ControlTarget {
   bool remove_fault(const std::string& fault_id, TimeUs now_us) override;
   std::size_t clear_faults(TimeUs now_us) override;
   std::vector<bus::ActiveFault> faults() const override;
+  std::optional<RealTimeReport> real_time() const override;
+  /// Where real_time() comes from (the daemon's driver); unset: nullopt.
+  void set_real_time_source(std::function<RealTimeReport()> source) { real_time_ = std::move(source); }
 
  private:
   void changed();
   bus::Bus& bus_;
   std::function<TimeUs()> sync_;
   std::function<void()> changed_;
+  std::function<RealTimeReport()> real_time_;
 };
 
 }  // namespace lss::control

@@ -198,7 +198,7 @@ int run_ctl(int argc, char** argv) {
   fault_rm->add_option("ID", fault_id, "fault id (f1, ...)")->required();
   auto* fault_clear = fault->add_subcommand("clear", "remove every fault");
 
-  auto* busc = app.add_subcommand("bus", "baud and wire counters");
+  auto* busc = app.add_subcommand("bus", "baud, wire counters, real-time figures");
   auto* health = app.add_subcommand("health", "is the daemon up");
   auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters (offline)");
 

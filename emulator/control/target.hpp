@@ -54,6 +54,21 @@ struct Environment {
   std::int32_t ambient_dc = 0;
 };
 
+/// How the daemon keeps real time on a bus (GET /v1/bus "real_time"). Reply
+/// byte lateness: when the daemon handed a servo→host byte to the endpoints
+/// minus when it finished on the modelled wire, i.e. what the emulator adds.
+struct RealTimeReport {
+  std::uint64_t wakeups = 0;
+  std::uint64_t resyncs = 0;       ///< times the bus fell > 250 ms behind and gave the lag up
+  TimeUs lost_us = 0;              ///< virtual time given up by those re-syncs
+  TimeUs max_lag_us = 0;           ///< worst lag behind the clock at a wake-up
+  std::uint64_t reply_bytes = 0;   ///< bytes the lateness figures cover
+  TimeUs reply_byte_late_p50_us = 0;
+  TimeUs reply_byte_late_p90_us = 0;
+  TimeUs reply_byte_late_p99_us = 0;
+  TimeUs reply_byte_late_max_us = 0;
+};
+
 /// A request the target refused for a reason the client can fix (becomes HTTP 400).
 class TargetError : public std::runtime_error {
  public:
@@ -101,6 +116,9 @@ class ControlTarget {
   virtual std::size_t clear_faults(TimeUs now_us) = 0;
   /// Active faults (expired ones are gone), in the order they were added.
   virtual std::vector<bus::ActiveFault> faults() const = 0;
+
+  /// Real-time figures of the daemon's driver; nullopt in virtual time (tests).
+  virtual std::optional<RealTimeReport> real_time() const { return std::nullopt; }
 };
 
 }  // namespace lss::control

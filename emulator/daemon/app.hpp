@@ -11,6 +11,7 @@
 #include <spdlog/logger.h>
 
 #include "emulator/bus/bus.hpp"
+#include "emulator/daemon/driver.hpp"
 #include "emulator/daemon/options.hpp"
 #include "emulator/io/asio.hpp"
 #include "emulator/time.hpp"
@@ -39,6 +40,9 @@ class App {
   /// Tells the real-time driver that the bus was changed from outside, so it
   /// reschedules its next wake-up (call after every change).
   virtual void bus_changed(std::size_t index) = 0;
+  /// How the real-time driver of bus `index` keeps time (wake-ups, re-syncs,
+  /// how late reply bytes left).
+  virtual const DriverStats& driver_stats(std::size_t index) const = 0;
 
   /// Adds a field to the READY line, e.g. ("control", "http://127.0.0.1:4242").
   /// Only during attach (before READY is printed).

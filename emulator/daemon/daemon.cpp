@@ -108,6 +108,7 @@ class Daemon final : public App {
   const BusOptions& bus_options(std::size_t index) const override { return buses_.at(index)->options; }
   TimeUs sync_now_us(std::size_t index) override { return buses_.at(index)->driver->sync(); }
   void bus_changed(std::size_t index) override { buses_.at(index)->driver->reschedule(); }
+  const DriverStats& driver_stats(std::size_t index) const override { return buses_.at(index)->driver->stats(); }
   void set_ready_field(const std::string& key, const std::string& value) override { ready_extra_[key] = value; }
   void on_shutdown(std::function<void()> fn) override { shutdown_hooks_.push_back(std::move(fn)); }
   std::shared_ptr<spdlog::logger> logger(const std::string& name) override { return subsystem_logger(name); }
@@ -370,6 +371,13 @@ class Daemon final : public App {
       b->driver->sync();  // what is due goes out before the endpoints close
       b->driver->stop();
       if (b->pty) b->pty->close();
+      const DriverStats& st = b->driver->stats();
+      const LatenessHistogram& late = st.reply_byte_late;
+      if (late.count() > 0 || st.resyncs > 0)
+        log_->info("bus {}: {} reply byte(s) written, each after its wire time by median {} us, p99 {} us, max {} us; "
+                   "{} re-sync(s)",
+                   b->options.name, late.count(), late.percentile_us(0.5), late.percentile_us(0.99), late.max_us(),
+                   st.resyncs);
     }
     // EEPROM writes are synchronous and atomic (FileEepromStore::save): nothing is pending here.
     signals_.cancel();

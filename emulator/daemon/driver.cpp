@@ -9,8 +9,9 @@ namespace lss::daemon {
 BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point start,
                      std::shared_ptr<spdlog::logger> log, DriverLimits limits)
     : io_(io), bus_(bus), start_(start), log_(std::move(log)), limits_(limits), timer_(io) {
-  bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs) {
+  bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs at_us) {
     out_.insert(out_.end(), bytes.begin(), bytes.end());
+    out_due_.emplace_back(at_us, bytes.size());
   });
 }
 
@@ -34,7 +35,13 @@ TimeUs BusDriver::clock_now_us() const {
 }
 
 void BusDriver::flush() {
-  if (out_.empty()) return;
+  if (out_.empty()) {
+    out_due_.clear();
+    return;
+  }
+  const TimeUs now = clock_now_us();
+  for (const auto& [due, n] : out_due_) stats_.reply_byte_late.add(now - due, n);
+  out_due_.clear();
   for (const auto& fn : outputs_) fn(std::span<const std::uint8_t>(out_.data(), out_.size()));
   out_.clear();
 }

@@ -16,6 +16,7 @@
 #include <spdlog/logger.h>
 
 #include "emulator/bus/bus.hpp"
+#include "emulator/daemon/lateness.hpp"
 #include "emulator/io/asio.hpp"
 #include "emulator/time.hpp"
 
@@ -35,6 +36,9 @@ struct DriverStats {
   std::uint64_t resyncs = 0;
   TimeUs lost_us = 0;          ///< virtual time given up by re-syncs
   TimeUs max_lag_us = 0;       ///< worst lag seen at a wake-up
+  /// Every servo→host byte: when it was handed to the endpoints minus when it
+  /// finished on the modelled wire (what the emulator adds to the wire's timing).
+  LatenessHistogram reply_byte_late;
 };
 
 class BusDriver {
@@ -85,6 +89,8 @@ class BusDriver {
   io::asio::steady_timer timer_;
   std::vector<OutputFn> outputs_;
   std::vector<std::uint8_t> out_;
+  /// Per sink call not yet flushed: when its bytes finished on the wire, and how many.
+  std::vector<std::pair<TimeUs, std::size_t>> out_due_;
   std::function<void(TimeUs)> after_advance_;
   TimeUs armed_for_ = kNever;
   TimeUs last_late_log_us_ = -1'000'000'000;

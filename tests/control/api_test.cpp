@@ -142,6 +142,29 @@ TEST_F(ApiTest, Bus) {
     EXPECT_TRUE(r.body["counters"].contains(k)) << k;
 }
 
+TEST_F(ApiTest, BusRealTimeFiguresWhenTheDaemonHasThem) {
+  EXPECT_FALSE(call("GET", "/v1/bus").body.contains("real_time"));  // virtual time: none
+  RealTimeReport rt;
+  rt.wakeups = 900;
+  rt.resyncs = 1;
+  rt.lost_us = 300'000;
+  rt.max_lag_us = 310'000;
+  rt.reply_bytes = 64;
+  rt.reply_byte_late_p50_us = 21;
+  rt.reply_byte_late_p90_us = 40;
+  rt.reply_byte_late_p99_us = 180;
+  rt.reply_byte_late_max_us = 950;
+  bus0.real_time_report = rt;
+  auto j = call("GET", "/v1/bus").body["real_time"];
+  EXPECT_EQ(j["wakeups"], 900);
+  EXPECT_EQ(j["resyncs"], 1);
+  EXPECT_EQ(j["lost_us"], 300000);
+  EXPECT_EQ(j["max_lag_us"], 310000);
+  EXPECT_EQ(j["reply_bytes"], 64);
+  EXPECT_EQ(j["reply_byte_late_us"], (Json{{"p50", 21}, {"p90", 40}, {"p99", 180}, {"max", 950}}));
+  EXPECT_EQ(call("GET", "/v1/buses/bus0").body["real_time"]["reply_bytes"], 64);
+}
+
 TEST_F(ApiTest, SecondBusByName) {
   EXPECT_EQ(call("GET", "/v1/buses").body.size(), 2u);
   EXPECT_EQ(call("GET", "/v1/buses/bus1").body["name"], "bus1");

@@ -30,6 +30,7 @@ class FakeTarget final : public ControlTarget {
   TimeUs now_us = 0;
   std::vector<std::string> log;  ///< "power 2 cycle @1000", "env supply=5200 @..", "add f1 @..", "remove f1 @.."
   bool refuse_next_fault = false;
+  std::optional<RealTimeReport> real_time_report;  ///< what real_time() returns (nullopt: virtual time)
 
   std::string name() const override { return name_; }
   TimeUs sync_now_us() override { return now_us; }
@@ -86,6 +87,7 @@ class FakeTarget final : public ControlTarget {
     log.push_back("clear " + std::to_string(n) + " @" + std::to_string(t));
     return n;
   }
+  std::optional<RealTimeReport> real_time() const override { return real_time_report; }
   std::vector<bus::ActiveFault> faults() const override {
     std::vector<bus::ActiveFault> out;
     for (const auto& f : faults_)

@@ -2,3 +2,5 @@
 lss_add_unit_test(daemon_options_test SOURCES options_test.cpp LIBS lss_daemon_options)
 # io adapters on real fds (pty, TCP), polled without sleeping.
 lss_add_unit_test(daemon_io_test SOURCES io_test.cpp LIBS lss_io)
+# The driver's lateness histogram (header only).
+lss_add_unit_test(daemon_lateness_test SOURCES lateness_test.cpp LIBS)

@@ -2,9 +2,11 @@
 (query and reply bytes at 10 bits each) and within a few ms of the model
 (wire + firmware latency); reply bytes arrive spread over their wire time."""
 
+import json
 import statistics
 import time
 import unittest
+import urllib.request
 
 from lss_harness import Daemon, query, read_reply, wait_answering
 
@@ -52,6 +54,27 @@ class Timing(unittest.TestCase):
             paced = [s for s in spans if s > 12 * BYTE_S * 0.7]
             self.assertGreaterEqual(len(paced), 3, "replies not paced like a UART: spans %s" % spans)
             self.assertTrue(all(s < 0.05 for s in spans), spans)
+
+    def test_daemon_reports_how_late_its_reply_bytes_left(self):
+        with Daemon("--baud", str(BAUD), "--control", "127.0.0.1:0") as d, d.open_pty(BAUD) as p:
+            wait_answering(p, 0)
+            for _ in range(20):
+                p.write(b"#0QD\r")
+                self.assertTrue(read_reply(p, 0.2).endswith(b"\r"))
+            with urllib.request.urlopen(d.ready["control"] + "/v1/bus", timeout=10) as r:
+                bus = json.loads(r.read().decode())
+            rt = bus["real_time"]
+            # Every byte the wire released was timed, and the figures are ordered.
+            self.assertEqual(rt["reply_bytes"], bus["counters"]["bytes_out"])
+            self.assertGreaterEqual(rt["reply_bytes"], 20 * len(b"*0QD0\r"))
+            late = rt["reply_byte_late_us"]
+            self.assertLessEqual(0, late["p50"])
+            self.assertLessEqual(late["p50"], late["p90"])
+            self.assertLessEqual(late["p90"], late["p99"])
+            self.assertLessEqual(late["p99"], late["max"])
+            # Generous (shared CI machines): most bytes leave within a few ms of their wire time.
+            self.assertLess(late["p50"], 5000, rt)
+            self.assertGreater(rt["wakeups"], 0)
 
     def test_fast_timing_is_faster(self):
         with Daemon("--timing", "fast") as d, d.open_pty() as p:

@@ -1,0 +1,86 @@
+// The baseline of the daemon's real-timing benchmark: an ideal paced echo.
+// It opens a pty, prints the slave's path, and answers each "#<id>QD\r" with
+// "*<id>QD1234\r" whose bytes it writes one by one at the times the emulator's
+// wire model gives (query bytes at 10 bits/baud from the moment the query was
+// read, the firmware latency, then each reply byte when it has finished on the
+// wire), sleeping to absolute deadlines in between. It does nothing else, so
+// what a client measures against it is the machine's and the client's own
+// delay; what it measures against lss-emu beyond that is the emulator's.
+//   lss_bench_paced_echo [BAUD [LATENCY_US]]     (defaults 115200 150)
+#include <pty.h>
+#include <sys/prctl.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace {
+
+long long now_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<long long>(t.tv_sec) * 1'000'000'000LL + t.tv_nsec;
+}
+
+void sleep_until_ns(long long ns) {
+  timespec t{static_cast<time_t>(ns / 1'000'000'000LL), static_cast<long>(ns % 1'000'000'000LL)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const long baud = argc > 1 ? std::atol(argv[1]) : 115200;
+  const long latency_us = argc > 2 ? std::atol(argv[2]) : 150;
+  if (baud <= 0 || latency_us < 0) {
+    std::fprintf(stderr, "usage: %s [BAUD [LATENCY_US]]\n", argv[0]);
+    return 2;
+  }
+  prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // as lss-emu does
+  int master = -1;
+  int slave = -1;
+  char name[256] = {0};
+  if (openpty(&master, &slave, name, nullptr, nullptr) != 0) {
+    std::fprintf(stderr, "openpty: %s\n", std::strerror(errno));
+    return 1;
+  }
+  termios tio{};
+  tcgetattr(slave, &tio);
+  cfmakeraw(&tio);
+  tcsetattr(slave, TCSANOW, &tio);
+  std::printf("%s\n", name);
+  std::fflush(stdout);
+
+  const long long byte_ns = 10LL * 1'000'000'000LL / baud;
+  std::string query;
+  long long first_byte_ns = 0;
+  char buf[256];
+  for (;;) {
+    const ssize_t n = read(master, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return 0;
+    const long long read_ns = now_ns();
+    for (ssize_t i = 0; i < n; ++i) {
+      if (query.empty()) {
+        if (buf[i] != '#') continue;
+        first_byte_ns = read_ns;  // the emulator too starts the query's wire time when it reads it
+      }
+      query += buf[i];
+      if (buf[i] != '\r') continue;
+      const std::string reply = "*" + query.substr(1, query.size() - 2) + "1234\r";
+      long long at = first_byte_ns + static_cast<long long>(query.size()) * byte_ns + latency_us * 1000LL;
+      for (char c : reply) {
+        at += byte_ns;
+        sleep_until_ns(at);
+        if (write(master, &c, 1) != 1) return 0;
+      }
+      query.clear();
+    }
+  }
+}
