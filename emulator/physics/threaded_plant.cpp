@@ -2,6 +2,8 @@
 // call waiting for it (see threaded_plant.hpp for why this is exact).
 #include "emulator/physics/threaded_plant.hpp"
 
+#include <pthread.h>
+
 #include <stdexcept>
 #include <utility>
 
@@ -18,7 +20,10 @@ ThreadedPlant::ThreadedPlant(std::unique_ptr<Plant> inner)
     : inner_(require(std::move(inner))),
       joint_count_(inner_->joint_count()),
       period_us_(inner_->period_us()),
-      worker_([this] { run(); }) {}
+      worker_([this] { run(); }) {
+  // Named for top -H, perf and gdb (at most 15 characters); a failure only loses the name.
+  pthread_setname_np(worker_.native_handle(), "lss-physics");
+}
 
 ThreadedPlant::~ThreadedPlant() {
   {
