@@ -120,8 +120,14 @@ class PacedEcho:
         self.pty = self.proc.stdout.readline().decode().strip()
 
     def stop(self):
-        self.proc.kill()
+        """Stops it; returns its own record of how late its writes were: {"p50": .., "p90": .., ...} in us."""
+        self.proc.send_signal(signal.SIGTERM)
+        out = self.proc.stdout.read().decode()
         self.proc.wait(20)
+        m = re.search(r"late_us count=(\d+) p50=(\d+) p90=(\d+) p99=(\d+) max=(\d+)", out)
+        if not m:
+            return None
+        return dict(zip(("count", "p50", "p90", "p99", "max"), (int(x) for x in m.groups())))
 
 
 def added_delays(port, ids, count):
@@ -198,9 +204,10 @@ def main():
             ideal += added_delays(echo_port, ids, n // 2 // blocks)
         added += added_delays(port, ids, n // 2 // blocks)
     rt = emu.get("/v1/bus").get("real_time")  # absent in builds before it existed (A/B runs)
+    echo_late = None
     if echo:
         echo_port.close()
-        echo.stop()
+        echo_late = echo.stop()
     # 4. CPU with 251 servos idle (physics running, nobody talking).
     time.sleep(0.5)
     c0, w0 = emu.cpu_s(), time.monotonic()
@@ -222,10 +229,17 @@ def main():
         print("daemon:   (bench/daemon not built: no ideal paced echo baseline)")
     if rt:
         late = rt["reply_byte_late_us"]
-        print("daemon:   as lss-emu timed its %d reply bytes since start (GET /v1/bus real_time): written after"
-              " their wire time by median %d, p90 %d, p99 %d, max %d us; %d re-sync(s)"
-              " (targets: median <= 100, p99 <= 500)" % (
+        print("daemon:   each reply byte as lss-emu timed it (GET /v1/bus real_time, %d bytes since start): written"
+              " after its wire time by median %d, p90 %d, p99 %d, max %d us; %d re-sync(s)" % (
                   rt["reply_bytes"], late["p50"], late["p90"], late["p99"], late["max"], rt["resyncs"]))
+        if echo_late:
+            print("daemon:   each reply byte as the ideal paced echo timed it (%d bytes): median %d, p90 %d, p99 %d,"
+                  " max %d us" % (echo_late["count"], echo_late["p50"], echo_late["p90"], echo_late["p99"],
+                                  echo_late["max"]))
+            print("daemon:   lss-emu's own share (lss-emu - ideal, per byte): median %+d, p90 %+d, p99 %+d us"
+                  " (targets: median <= 100, p99 <= 500)" % (
+                      late["p50"] - echo_late["p50"], late["p90"] - echo_late["p90"],
+                      late["p99"] - echo_late["p99"]))
     print("daemon: 251 servos idle: %.1f %% of one core; exec -> READY %.0f ms; RSS %.1f MiB" %
           (cpu * 100, ready251 * 1e3, rss251 / 1024.0))
 

@@ -6,20 +6,39 @@
 // wire), sleeping to absolute deadlines in between. It does nothing else, so
 // what a client measures against it is the machine's and the client's own
 // delay; what it measures against lss-emu beyond that is the emulator's.
+// It also records how late each of its own writes was against the modelled
+// time (the same figure lss-emu reports in GET /v1/bus real_time) and prints
+// "late_us count=N p50=A p90=B p99=C max=D" on stdout when sent SIGTERM.
 //   lss_bench_paced_echo [BAUD [LATENCY_US]]     (defaults 115200 150)
 #include <pty.h>
+#include <signal.h>
 #include <sys/prctl.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_term(int) { g_stop = 1; }
+
+void print_lateness(std::vector<long long>& late_us) {
+  std::sort(late_us.begin(), late_us.end());
+  auto at = [&](double q) {
+    return late_us.empty() ? 0LL : late_us[static_cast<std::size_t>(q * static_cast<double>(late_us.size() - 1))];
+  };
+  std::printf("late_us count=%zu p50=%lld p90=%lld p99=%lld max=%lld\n", late_us.size(), at(0.5), at(0.9),
+              at(0.99), late_us.empty() ? 0LL : late_us.back());
+  std::fflush(stdout);
+}
 
 long long now_ns() {
   timespec t{};
@@ -43,6 +62,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // as lss-emu does
+  struct sigaction sa{};
+  sa.sa_handler = on_term;  // no SA_RESTART: a blocked read() returns EINTR
+  sigaction(SIGTERM, &sa, nullptr);
   int master = -1;
   int slave = -1;
   char name[256] = {0};
@@ -61,10 +83,13 @@ int main(int argc, char** argv) {
   std::string query;
   long long first_byte_ns = 0;
   char buf[256];
+  std::vector<long long> late_us;
+  late_us.reserve(1 << 20);
   for (;;) {
     const ssize_t n = read(master, buf, sizeof buf);
+    if (g_stop) break;
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return 0;
+    if (n <= 0) break;
     const long long read_ns = now_ns();
     for (ssize_t i = 0; i < n; ++i) {
       if (query.empty()) {
@@ -78,9 +103,13 @@ int main(int argc, char** argv) {
       for (char c : reply) {
         at += byte_ns;
         sleep_until_ns(at);
-        if (write(master, &c, 1) != 1) return 0;
+        const long long written = now_ns();
+        if (write(master, &c, 1) != 1) break;
+        late_us.push_back(std::max(0LL, (written - at) / 1000));
       }
       query.clear();
     }
   }
+  print_lateness(late_us);
+  return 0;
 }
