@@ -3,11 +3,16 @@ add_library(lss_daemon_options STATIC options.cpp)
 target_include_directories(lss_daemon_options PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_daemon_options PUBLIC CLI11::CLI11 PkgConfig::TOMLPP Boost::headers)
 
+# EEPROM images persisted on a writer thread (unit-tested on its own).
+add_library(lss_write_behind_store STATIC write_behind_store.cpp)
+target_include_directories(lss_write_behind_store PUBLIC ${LSS_INCLUDE_ROOT})
+target_link_libraries(lss_write_behind_store PUBLIC Threads::Threads)
+
 if(TARGET lss_bus AND TARGET lss_physics AND TARGET lss_eeprom_store AND TARGET lss_io)
   add_library(lss_daemon STATIC daemon.cpp driver.cpp logging.cpp)
   target_include_directories(lss_daemon PUBLIC ${LSS_INCLUDE_ROOT})
   target_link_libraries(lss_daemon PUBLIC lss_daemon_options lss_bus lss_physics lss_eeprom_store lss_io
-                        spdlog::spdlog nlohmann_json::nlohmann_json)
+                        lss_write_behind_store spdlog::spdlog nlohmann_json::nlohmann_json)
   # The control API attaches through lss::control::attach (app.hpp) once emulator/control provides it.
   if(TARGET lss_control AND EXISTS ${LSS_INCLUDE_ROOT}/emulator/control/attach.cpp)
     target_link_libraries(lss_daemon PUBLIC lss_control)

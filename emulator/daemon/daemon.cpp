@@ -20,6 +20,7 @@
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/daemon/driver.hpp"
 #include "emulator/daemon/logging.hpp"
+#include "emulator/daemon/write_behind_store.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/tcp.hpp"
 #include "emulator/physics/physics.hpp"
@@ -78,6 +79,7 @@ const char* safe_reason_text(std::int32_t r) {
 struct BusRuntime {
   BusOptions options;
   std::unique_ptr<servo::FileEepromStore> file_store;
+  std::unique_ptr<WriteBehindStore> writer;  ///< file_store's writes, off the I/O thread
   std::unique_ptr<InitialValuesStore> store;
   std::unique_ptr<bus::Bus> bus;
   std::unique_ptr<BusDriver> driver;
@@ -170,7 +172,14 @@ class Daemon final : public App {
       if (!so.eeprom.empty()) initial[sc.serial] = so.eeprom;
       bc.servos.push_back(sc);
     }
-    rt->store = std::make_unique<InitialValuesStore>(*rt->file_store, std::move(initial));
+    auto eeprom_log = subsystem_logger("servo");
+    rt->writer = std::make_unique<WriteBehindStore>(
+        *rt->file_store, [eeprom_log, file_store = rt->file_store.get()](std::uint32_t serial, const std::string& what) {
+          eeprom_log->error("EEPROM of serial {} not written to {}: {} (kept in memory; tried again at its next "
+                            "write and at shutdown)",
+                            serial, file_store->file_of(serial).string(), what);
+        });
+    rt->store = std::make_unique<InitialValuesStore>(*rt->writer, std::move(initial));
 
     std::unique_ptr<physics::Plant> plant;
     try {
@@ -379,7 +388,12 @@ class Daemon final : public App {
                    b->options.name, late.count(), late.percentile_us(0.5), late.percentile_us(0.99), late.max_us(),
                    st.resyncs);
     }
-    // EEPROM writes are synchronous and atomic (FileEepromStore::save): nothing is pending here.
+    // EEPROM images still on their way to disk are written now (each atomically).
+    for (auto& b : buses_) {
+      if (std::size_t left = b->writer->flush(); left > 0)
+        log_->error("bus {}: {} servo EEPROM(s) could not be written at shutdown (see the errors above)",
+                    b->options.name, left);
+    }
     signals_.cancel();
     io_.stop();
   }

@@ -4,3 +4,6 @@ lss_add_unit_test(daemon_options_test SOURCES options_test.cpp LIBS lss_daemon_o
 lss_add_unit_test(daemon_io_test SOURCES io_test.cpp LIBS lss_io)
 # The driver's lateness histogram (header only).
 lss_add_unit_test(daemon_lateness_test SOURCES lateness_test.cpp LIBS)
+# EEPROM images persisted on a writer thread (a gated fake store and a real file store).
+lss_add_unit_test(daemon_write_behind_store_test SOURCES write_behind_store_test.cpp
+  LIBS lss_write_behind_store lss_eeprom_store)
