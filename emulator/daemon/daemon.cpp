@@ -173,12 +173,12 @@ class Daemon final : public App {
       bc.servos.push_back(sc);
     }
     auto eeprom_log = subsystem_logger("servo");
-    rt->writer = std::make_unique<WriteBehindStore>(
-        *rt->file_store, [eeprom_log, file_store = rt->file_store.get()](std::uint32_t serial, const std::string& what) {
-          eeprom_log->error("EEPROM of serial {} not written to {}: {} (kept in memory; tried again at its next "
-                            "write and at shutdown)",
-                            serial, file_store->file_of(serial).string(), what);
-        });
+    rt->writer = std::make_unique<WriteBehindStore>(*rt->file_store, [eeprom_log](std::uint32_t serial,
+                                                                                   const std::string& what) {
+      eeprom_log->error("EEPROM of serial {} not saved: {} (kept in memory; tried again at its next write and at "
+                        "shutdown)",
+                        serial, what);
+    });
     rt->store = std::make_unique<InitialValuesStore>(*rt->writer, std::move(initial));
 
     std::unique_ptr<physics::Plant> plant;

@@ -14,9 +14,10 @@ WriteBehindStore::WriteBehindStore(servo::EepromStore& inner, ErrorFn on_error)
 }
 
 WriteBehindStore::~WriteBehindStore() {
-  flush();
   {
-    std::lock_guard lock(mutex_);
+    // What is pending gets written; images already refused (and reported) are not tried again.
+    std::unique_lock lock(mutex_);
+    cv_.wait(lock, [this] { return pending_.empty() && !writing_; });
     stop_ = true;
   }
   cv_.notify_all();

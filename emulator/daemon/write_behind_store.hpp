@@ -40,7 +40,7 @@ class WriteBehindStore final : public servo::EepromStore {
   /// `inner` must outlive this store; only the writer thread (and load(), under
   /// a lock) touches it once this store exists.
   WriteBehindStore(servo::EepromStore& inner, ErrorFn on_error);
-  /// Flushes, then stops the writer.
+  /// Waits for the images pending (refused ones are not retried: call flush()), then stops the writer.
   ~WriteBehindStore() override;
   WriteBehindStore(const WriteBehindStore&) = delete;
   WriteBehindStore& operator=(const WriteBehindStore&) = delete;
