@@ -255,6 +255,29 @@ def main():
     else:
         print("daemon: (bench/physics not built: no bare MuJoCo figure)")
 
+    # 5. A query right after a configuration command (an EEPROM file write) against one right after
+    #    the same command in session only: the write must not delay the wire.
+    emu = Emu(binary, "--boot-delay", "0.3")
+    port = open_port(emu.pty)
+    wait_answer(port)
+    rounds = 100 if a.quick else 300
+    after = {}
+    for name, fmt in (("LED (session)", b"#0LED%d\r"), ("CLED (EEPROM write)", b"#0CLED%d\r")):
+        delays = []
+        for i in range(rounds):
+            q = fmt % (i % 8) + b"#0QD\r"
+            rtt, r = round_trip(port, q)
+            if r.endswith(b"\r"):
+                delays.append(rtt - ((len(q) + len(r)) * 10.0 / 115200 + 150e-6))
+            time.sleep(0.005)
+        after[name] = delays
+    port.close()
+    emu.stop()
+    s_med, e_med = (statistics.median(after[k]) for k in ("LED (session)", "CLED (EEPROM write)"))
+    print("daemon: #0QD right after #0LED: median %.0f us; right after #0CLED (EEPROM file write): median %.0f us;"
+          " difference %+.0f us (an EEPROM write must not hold the wire)" % (s_med * 1e6, e_med * 1e6,
+                                                                             (e_med - s_med) * 1e6))
+
 
 if __name__ == "__main__":
     sys.exit(main())
