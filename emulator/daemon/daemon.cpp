@@ -248,6 +248,7 @@ class Daemon final : public App {
       physics::PlantJoint j;
       j.servo_id = so.id;
       j.model = so.model;
+      j.joint_name = so.joint;
       const LoadOptions& l = *so.load;
       j.load.inertia_kg_m2 = l.inertia_kg_m2;
       j.load.mass_kg = l.mass_kg;

@@ -227,8 +227,11 @@ ServoOptions parse_servo(const TomlCtx& c, const toml::table& t, std::string_vie
       }
     } else if (key == "load") {
       s.load = parse_load(c, v, p, LoadOptions{});
+    } else if (key == "joint") {
+      s.joint = need_string(c, v, p);
+      if (s.joint.empty()) fail(where_of(c, p), node_text(v), "a joint name (empty: leave the key out for lss_<id>)");
     } else {
-      fail(where_of(c, p), node_text(v), "unknown key (known: id, model, serial, eeprom, load)");
+      fail(where_of(c, p), node_text(v), "unknown key (known: id, model, serial, eeprom, load, joint)");
     }
   }
   if (!have_id) fail(where_of(c, std::string(path) + ".id"), "(missing)", "every servo entry needs an id");

@@ -42,6 +42,7 @@ struct ServoOptions {
   std::optional<std::uint32_t> serial;    ///< empty: derived by the bus from its name and the slot (stable)
   servo::EepromImage eeprom;              ///< initial EEPROM values of a factory-fresh servo
   std::optional<LoadOptions> load;        ///< empty: the bus's load
+  std::string joint;                      ///< the MJCF hinge it drives; empty: lss_<id>
 };
 
 /// One bus: its endpoints, its servos and its physical surroundings.

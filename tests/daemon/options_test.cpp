@@ -120,6 +120,7 @@ id = 2
 model = "LSS-HS1"
 eeprom = { origin_ddeg = 100 }
 load = { inertia_kg_m2 = 0.001, mass_kg = 0.05, arm_m = 0.1, gravity = false }
+joint = "elbow"
 )");
   EXPECT_EQ(o.log_level, "debug");
   EXPECT_EQ(o.timing, TimingMode::Fast);
@@ -139,6 +140,8 @@ load = { inertia_kg_m2 = 0.001, mass_kg = 0.05, arm_m = 0.1, gravity = false }
   EXPECT_FALSE(b.servos[1].load->gravity);
   EXPECT_DOUBLE_EQ(b.servos[0].load->mass_kg, 0.0);
   EXPECT_TRUE(b.servos[0].load->gravity);
+  EXPECT_EQ(b.servos[1].joint, "elbow");
+  EXPECT_EQ(b.servos[0].joint, "");  // lss_<id>
 }
 
 TEST(Toml, SeveralBusesInheritTopLevel) {
@@ -191,6 +194,8 @@ INSTANTIATE_TEST_SUITE_P(
                       BadTomlCase{"[[servo]]\nmodel = \"LSS-ST1\"", "servo[0].id", "needs an id"},
                       BadTomlCase{"servos = \"1-2\"\n[[servo]]\nid = 5", "servo.id = 5", "not in"},
                       BadTomlCase{"[[servo]]\nid = 1\ncolour = 2", "servo[0].colour", "unknown key"},
+                      BadTomlCase{"[[servo]]\nid = 1\njoint = \"\"", "servo[0].joint", "a joint name"},
+                      BadTomlCase{"[[servo]]\nid = 1\njoint = 3", "servo[0].joint", "expected a string"},
                       BadTomlCase{"load = { mass = 1 }", "load.mass", "unknown key"},
                       BadTomlCase{"load = { mass_kg = -1 }", "load.mass_kg", "expected 0 to"},
                       BadTomlCase{"[[servo]]\nid = 1\neeprom = { colour = 3 }", "servo[0].eeprom.colour", "unknown EEPROM key"},

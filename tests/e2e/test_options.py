@@ -4,6 +4,7 @@ prints the Markdown command table."""
 
 import os
 import tempfile
+import time
 import unittest
 
 from lss_harness import Daemon, StartFailed, run_cli
@@ -98,6 +99,46 @@ class BadOptions(unittest.TestCase):
             self.assertEqual(query(p, "#7QMS"), "*7QMSLSS-HT1")
             self.assertEqual(query(p, "#7QLED"), "*7QLED4")
             self.assertIsNone(query(p, "#0QID", timeout=0.1))
+
+    PAN_TILT = """<mujoco model="pan-tilt">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81"/>
+  <default><geom contype="0" conaffinity="0"/></default>
+  <worldbody>
+    <body name="pan_link" pos="0 0 0.1">
+      <joint name="pan" type="hinge" axis="0 0 1"/>
+      <geom type="cylinder" size="0.015 0.005" mass="0.02"/>
+      <body name="tilt_link" pos="0 0 0.03">
+        <joint name="tilt" type="hinge" axis="0 1 0"/>
+        <geom type="box" size="0.03 0.005 0.005" pos="0.03 0 0" mass="0.03"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+    def test_config_maps_servos_to_named_joints(self):
+        mjcf = os.path.join(self.tmp.name, "pan_tilt.xml")
+        with open(mjcf, "w") as f:
+            f.write(self.PAN_TILT)
+        cfg = self.config('servos = "1-2"\nmjcf = "%s"\n[[servo]]\nid = 1\njoint = "pan"\n'
+                          '[[servo]]\nid = 2\njoint = "tilt"\n' % mjcf)
+        from lss_harness import query, wait_answering
+        with Daemon("--config", cfg, workdir=self.tmp.name) as d, d.open_pty() as p:
+            wait_answering(p, 2)
+            p.write(b"#1D300\r#2D-200\r")
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline:
+                q1, q2 = int(query(p, "#1QD")[4:]), int(query(p, "#2QD")[4:])
+                if abs(q1 - 300) <= 20 and abs(q2 + 200) <= 20:
+                    break
+                time.sleep(0.05)
+            self.assertLessEqual(abs(q1 - 300), 20, "pan at %d" % q1)
+            self.assertLessEqual(abs(q2 + 200), 20, "tilt at %d" % q2)
+        # A joint the model does not have: exit 2, naming it.
+        bad = self.config('servos = "1-2"\nmjcf = "%s"\n[[servo]]\nid = 1\njoint = "pan"\n'
+                          '[[servo]]\nid = 2\njoint = "elbow"\n' % mjcf)
+        self.assert_exit2(["--config", bad], "elbow")
 
 
 if __name__ == "__main__":
