@@ -619,19 +619,21 @@ struct Servo::Impl {
       case Cmd::WheelRpm:
         if (motor_ok && have) wheel(now_us, static_cast<double>(v) * kDegSPerRpm * 10.0, move_options(f, false));
         return;
+      // Values arrive within their command table row's range (the parser applies the row's
+      // rule: out of range is dropped or clamped); only what a range cannot say is checked here.
       case Cmd::OriginOffset: if (have) session.origin_ddeg = v; return;
-      case Cmd::AngularRange: if (have && v > 0) session.angular_range_ddeg = v; return;
-      case Cmd::MaxSpeedDeg: if (have && v >= 0) session.max_speed_ddeg_s = v; return;
-      case Cmd::MaxSpeedRpm: if (have && v >= 0) session.max_speed_ddeg_s = round_i32(v * kDegSPerRpm * 10.0); return;
-      case Cmd::Led: if (have && v >= 0 && v <= 7) session.led = v; return;
-      case Cmd::Gyre: if (have && (v == 1 || v == -1)) session.gyre = v; return;
-      case Cmd::AngularStiffness: if (have) session.angular_stiffness = std::clamp(v, -10, 10); return;
-      case Cmd::HoldingStiffness: if (have) session.holding_stiffness = std::clamp(v, -10, 10); return;
-      case Cmd::Acceleration: if (have) session.acceleration = std::clamp(v, 1, 100); return;
-      case Cmd::Deceleration: if (have) session.deceleration = std::clamp(v, 1, 100); return;
-      case Cmd::MotionControl: if (have && (v == 0 || v == 1)) session.motion_control = v; return;
-      case Cmd::FilterPositionCount: if (have) session.filter_position_count = std::clamp(v, 0, 255); return;
-      case Cmd::MaxMotorDuty: if (have) session.max_motor_duty = std::clamp(v, 0, 1023); return;
+      case Cmd::AngularRange: if (have) session.angular_range_ddeg = v; return;
+      case Cmd::MaxSpeedDeg: if (have) session.max_speed_ddeg_s = v; return;
+      case Cmd::MaxSpeedRpm: if (have) session.max_speed_ddeg_s = round_i32(v * kDegSPerRpm * 10.0); return;
+      case Cmd::Led: if (have) session.led = v; return;
+      case Cmd::Gyre: if (have && v != 0) session.gyre = v; return;  // -1..1, and 0 is no direction
+      case Cmd::AngularStiffness: if (have) session.angular_stiffness = v; return;
+      case Cmd::HoldingStiffness: if (have) session.holding_stiffness = v; return;
+      case Cmd::Acceleration: if (have) session.acceleration = v; return;
+      case Cmd::Deceleration: if (have) session.deceleration = v; return;
+      case Cmd::MotionControl: if (have) session.motion_control = v; return;
+      case Cmd::FilterPositionCount: if (have) session.filter_position_count = v; return;
+      case Cmd::MaxMotorDuty: if (have) session.max_motor_duty = v; return;
       case Cmd::IPE: if (have) session.ipe = v; return;
       case Cmd::Reset:
         begin_boot(now_us);
@@ -659,42 +661,39 @@ struct Servo::Impl {
       write_eeprom(k, value);
       if (also_session) session_field = value;
     };
+    // As in act(): the command table's rule has put `v` in its row's range.
     switch (f.cmd()) {
       case Cmd::COriginOffset: if (have) store_both(key::kOrigin, v, session.origin_ddeg); return;
-      case Cmd::CAngularRange: if (have && v > 0) store_both(key::kAngularRange, v, session.angular_range_ddeg); return;
-      case Cmd::CMaxSpeedDeg: if (have && v >= 0) store_both(key::kMaxSpeed, v, session.max_speed_ddeg_s); return;
+      case Cmd::CAngularRange: if (have) store_both(key::kAngularRange, v, session.angular_range_ddeg); return;
+      case Cmd::CMaxSpeedDeg: if (have) store_both(key::kMaxSpeed, v, session.max_speed_ddeg_s); return;
       case Cmd::CMaxSpeedRpm:
-        if (have && v >= 0) store_both(key::kMaxSpeed, round_i32(v * kDegSPerRpm * 10.0), session.max_speed_ddeg_s);
+        if (have) store_both(key::kMaxSpeed, round_i32(v * kDegSPerRpm * 10.0), session.max_speed_ddeg_s);
         return;
-      case Cmd::CLed: if (have && v >= 0 && v <= 7) store_both(key::kLed, v, session.led); return;
-      case Cmd::CGyre: if (have && (v == 1 || v == -1)) store_both(key::kGyre, v, session.gyre); return;
-      case Cmd::CId: if (have && v >= 0 && v <= 250) write_eeprom(key::kId, v); return;  // after RESET
-      case Cmd::CBaud: if (have && supported_baud(v)) write_eeprom(key::kBaud, v); return;  // after RESET
+      case Cmd::CLed: if (have) store_both(key::kLed, v, session.led); return;
+      case Cmd::CGyre: if (have && v != 0) store_both(key::kGyre, v, session.gyre); return;
+      case Cmd::CId: if (have) write_eeprom(key::kId, v); return;  // after RESET
+      case Cmd::CBaud: if (have && supported_baud(v)) write_eeprom(key::kBaud, v); return;  // exact rates; after RESET
       case Cmd::CFirstPos:
         if (have) {
-          write_eeprom(key::kFirstPosition, std::clamp(v, -1800, 1800));
+          write_eeprom(key::kFirstPosition, v);
         } else {
           eeprom.erase(key::kFirstPosition);
           store.save(identity.serial, eeprom);
         }
         return;
       case Cmd::CRcMode: write_eeprom(key::kRcMode, (have && (v == 1 || v == 2)) ? v : 0); return;
-      case Cmd::CAngularStiffness:
-        if (have) store_both(key::kAngularStiffness, std::clamp(v, -10, 10), session.angular_stiffness);
+      case Cmd::CAngularStiffness:  // no value: the session's stiffness is stored (page: "#5CAS")
+        store_both(key::kAngularStiffness, have ? v : session.angular_stiffness, session.angular_stiffness);
         return;
-      case Cmd::CHoldingStiffness:
-        if (have) store_both(key::kHoldingStiffness, std::clamp(v, -10, 10), session.holding_stiffness);
-        return;
-      case Cmd::CAcceleration: if (have) store_both(key::kAcceleration, std::clamp(v, 1, 100), session.acceleration); return;
-      case Cmd::CDeceleration: if (have) store_both(key::kDeceleration, std::clamp(v, 1, 100), session.deceleration); return;
-      case Cmd::CMotionControl: if (have && (v == 0 || v == 1)) store_both(key::kMotionControl, v, session.motion_control); return;
-      case Cmd::CBlink: if (have && v >= 0 && v <= 63) store_both(key::kBlink, v, session.blink); return;
+      case Cmd::CHoldingStiffness: if (have) store_both(key::kHoldingStiffness, v, session.holding_stiffness); return;
+      case Cmd::CAcceleration: if (have) store_both(key::kAcceleration, v, session.acceleration); return;
+      case Cmd::CDeceleration: if (have) store_both(key::kDeceleration, v, session.deceleration); return;
+      case Cmd::CMotionControl: if (have) store_both(key::kMotionControl, v, session.motion_control); return;
+      case Cmd::CBlink: if (have) store_both(key::kBlink, v, session.blink); return;
       case Cmd::CFilterPositionCount:
-        if (have) store_both(key::kFilterPositionCount, std::clamp(v, 0, 255), session.filter_position_count);
+        if (have) store_both(key::kFilterPositionCount, v, session.filter_position_count);
         return;
-      case Cmd::CMaxMotorDuty:
-        if (have) store_both(key::kMaxMotorDuty, std::clamp(v, 0, 1023), session.max_motor_duty);
-        return;
+      case Cmd::CMaxMotorDuty: if (have) store_both(key::kMaxMotorDuty, v, session.max_motor_duty); return;
       case Cmd::CIPE: if (have) store_both(key::kIpe, v, session.ipe); return;
       default:
         return;
