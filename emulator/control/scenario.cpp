@@ -24,8 +24,14 @@ using Action = ScenarioEvent::Action;
 // Longest timeline accepted: a week, in seconds.
 constexpr double kMaxAtS = 7.0 * 24 * 3600;
 
-constexpr std::string_view kFaultExtra[] = {"action", "at_s", "at_ms", "name", "bus"};
-constexpr std::string_view kEnvExtra[] = {"action", "at_s", "at_ms", "bus"};
+// Most times one event may repeat, and the most events a file may expand to.
+constexpr std::int64_t kMaxTimes = 10'000;
+constexpr std::size_t kMaxEvents = 100'000;
+
+// Fields every event may have, whatever its action.
+constexpr std::string_view kCommon[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times"};
+constexpr std::string_view kFaultExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times", "name"};
+constexpr std::string_view kEnvExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times"};
 
 struct Context {
   std::string_view origin;
@@ -108,6 +114,31 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
     if (!std::isfinite(at_s) || at_s < 0 || at_s > kMaxAtS) ctx.fail(when, "must be between 0 and one week");
     ev.at_us = static_cast<TimeUs>(std::llround(at_s * 1e6));
 
+    // How often: every_s/every_ms with times (occurrences in all, the first at at_s).
+    const bool has_every_s = j.contains("every_s"), has_every_ms = j.contains("every_ms");
+    TimeUs every_us = 0;
+    std::int64_t times = 1;
+    if (has_every_s && has_every_ms) ctx.fail("every_s", "give every_s or every_ms, not both");
+    if (has_every_s || has_every_ms) {
+      const std::string every = has_every_s ? "every_s" : "every_ms";
+      if (!j[every].is_number()) ctx.fail(every, "must be a number");
+      const double e_s = has_every_s ? j[every].get<double>() : j[every].get<double>() / 1000.0;
+      if (!std::isfinite(e_s) || e_s < 0.001) ctx.fail(every, "must be at least 1 ms");
+      if (e_s > kMaxAtS) ctx.fail(every, "must be at most one week");
+      every_us = static_cast<TimeUs>(std::llround(e_s * 1e6));
+      if (!j.contains("times")) ctx.fail("times", "is required with " + every + " (how many times in all)");
+    }
+    if (j.contains("times")) {
+      if (every_us == 0) ctx.fail("every_s", "is required with times (seconds between; or every_ms)");
+      if (!j["times"].is_number_integer() || j["times"].get<std::int64_t>() < 1 ||
+          j["times"].get<std::int64_t>() > kMaxTimes)
+        ctx.fail("times", "must be an integer from 1 to " + std::to_string(kMaxTimes));
+      times = j["times"].get<std::int64_t>();
+      const TimeUs last_us = ev.at_us + (times - 1) * every_us;
+      if (static_cast<double>(last_us) > kMaxAtS * 1e6)
+        ctx.fail("times", "the last time (" + std::to_string(last_us / 1'000'000) + " s) is beyond one week");
+    }
+
     // Which bus.
     if (j.contains("bus")) {
       if (!j["bus"].is_string()) ctx.fail("bus", "must be a bus name");
@@ -128,7 +159,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
     const std::string action = j["action"].get<std::string>();
     auto only = [&](std::initializer_list<std::string_view> allowed) {
       for (auto it = j.begin(); it != j.end(); ++it) {
-        if (it.key() == "action" || it.key() == "at_s" || it.key() == "at_ms" || it.key() == "bus") continue;
+        if (std::find(std::begin(kCommon), std::end(kCommon), it.key()) != std::end(kCommon)) continue;
         if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end())
           ctx.fail(it.key(), "unknown field for action '" + action + "'");
       }
@@ -142,6 +173,9 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
         if (j.contains("name")) {
           if (!j["name"].is_string() || j["name"].get_ref<const std::string&>().empty()) ctx.fail("name", "must be a non-empty string");
           ev.name = j["name"].get<std::string>();
+          if (times > 1)
+            ctx.fail("name", "a repeated fault cannot be named (remove_fault removes one fault; give the fault a "
+                             "duration_ms instead)");
           if (labels.count(ev.name)) ctx.fail("name", "'" + escape_for_log(ev.name) + "' already names event " + std::to_string(labels[ev.name]));
           labels[ev.name] = ev.index;
         }
@@ -172,6 +206,13 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
       }
     } catch (const RequestError& e) {
       throw ScenarioError(ctx.where() + ": " + e.what());
+    }
+    if (sc.events_.size() + static_cast<std::size_t>(times) > kMaxEvents)
+      ctx.fail("times", "the file would expand to more than " + std::to_string(kMaxEvents) + " events");
+    for (std::int64_t k = 1; k < times; ++k) {
+      ScenarioEvent again = ev;
+      again.at_us = ev.at_us + k * every_us;
+      sc.events_.push_back(std::move(again));
     }
     sc.events_.push_back(std::move(ev));
   }

@@ -157,6 +157,44 @@ TEST(ScenarioParse, NamesAreUniqueAndRemovalComesLater) {
             "s.toml: event 2 (line 6): field 'fault': 'a' is added later than it is removed");
 }
 
+TEST(ScenarioParse, RepeatedEventsExpandIntoATimeline) {
+  Scenario s = Scenario::parse(
+      "[[event]]\nat_s = 1\nevery_s = 2.5\ntimes = 3\naction = \"power\"\nservo = 2\npower = \"cycle\"\n"
+      "[[event]]\nat_ms = 3500\nevery_ms = 1000\ntimes = 2\naction = \"fault\"\nkind = \"drop_reply\"\n"
+      "duration_ms = 200\n",
+      "s.toml", kBuses);
+  std::vector<std::pair<TimeUs, std::size_t>> at;  // (time, file index)
+  for (const auto& e : s.events()) at.emplace_back(e.at_us, e.index);
+  EXPECT_EQ(at, (std::vector<std::pair<TimeUs, std::size_t>>{
+                    {1'000'000, 1}, {3'500'000, 1}, {3'500'000, 2}, {4'500'000, 2}, {6'000'000, 1}}));
+  FakeTarget b0{"bus0", {0, 1, 2, 3}};
+  EXPECT_EQ(s.apply_due(10'000'000, b0), 5u);
+  EXPECT_EQ(b0.log, (std::vector<std::string>{"power 2 cycle @10000000", "power 2 cycle @10000000", "add f1 @10000000",
+                                              "add f2 @10000000", "power 2 cycle @10000000"}));
+}
+
+TEST(ScenarioParse, RepeatErrorsNameTheField) {
+  const std::string power = "action = \"power\"\nservo = 2\npower = \"cycle\"\n";
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 2\n" + power),
+            "s.toml: event 1 (line 1): field 'times': is required with every_s (how many times in all)");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\ntimes = 2\n" + power),
+            "s.toml: event 1 (line 1): field 'every_s': is required with times (seconds between; or every_ms)");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 0\ntimes = 2\n" + power),
+            "s.toml: event 1 (line 1): field 'every_s': must be at least 1 ms");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 1\nevery_ms = 5\ntimes = 2\n" + power),
+            "s.toml: event 1 (line 1): field 'every_s': give every_s or every_ms, not both");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 1\ntimes = 0\n" + power),
+            "s.toml: event 1 (line 1): field 'times': must be an integer from 1 to 10000");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 1\ntimes = 2.5\n" + power),
+            "s.toml: event 1 (line 1): field 'times': must be an integer from 1 to 10000");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 100000\ntimes = 10\n" + power),
+            "s.toml: event 1 (line 1): field 'times': the last time (900001 s) is beyond one week");
+  EXPECT_EQ(error_of("[[event]]\nat_s = 1\nevery_s = 1\ntimes = 2\naction = \"fault\"\nkind = \"drop_reply\"\n"
+                     "name = \"a\"\n"),
+            "s.toml: event 1 (line 1): field 'name': a repeated fault cannot be named (remove_fault removes one fault; "
+            "give the fault a duration_ms instead)");
+}
+
 TEST(ScenarioLoad, MissingFile) {
   try {
     Scenario::load_file("/nonexistent/scenario.toml", kBuses);
