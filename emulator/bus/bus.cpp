@@ -26,7 +26,6 @@ namespace {
 using Ns = std::int64_t;
 constexpr Ns kNeverNs = std::numeric_limits<Ns>::max();
 
-
 /// Bits on the wire per byte: start bit, 8 data bits, stop bit (8N1).
 constexpr std::int64_t kBitsPerByte = 10;
 constexpr std::int64_t kNsPerSecond = 1'000'000'000;

@@ -31,7 +31,6 @@ constexpr std::size_t kMaxEvents = 100'000;
 // Fields every event may have, whatever its action.
 constexpr std::string_view kCommon[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times"};
 constexpr std::string_view kFaultExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times", "name"};
-constexpr std::string_view kEnvExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times"};
 
 struct Context {
   std::string_view origin;
@@ -191,7 +190,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
         only({});
       } else if (action == "environment") {
         ev.action = Action::Environment;
-        ev.environment = parse_environment(j, kEnvExtra);
+        ev.environment = parse_environment(j, kCommon);
       } else if (action == "power") {
         ev.action = Action::Power;
         only({"servo", "power"});

@@ -370,7 +370,7 @@ void load_table(const toml::table& root, const TomlCtx& c, Options& opts) {
 
 }  // namespace
 
-bool supported_baud(std::uint32_t baud) { return std::find(kBauds.begin(), kBauds.end(), baud) != kBauds.end(); }
+bool supported_baud(std::uint32_t baud) { return protocol::is_supported_baud(baud); }
 
 std::string supported_bauds_text() {
   std::string s;

@@ -33,18 +33,12 @@ constexpr std::int32_t kPulseMin_us = 500;
 constexpr std::int32_t kPulseMax_us = 2500;
 constexpr TimeUs kQidBaseDelay_us = 200;       // QID<n>: 200 µs + id × n µs (firmware 370)
 
-
-
 std::int32_t round_i32(double x) {
   if (!std::isfinite(x)) return 0;
   const double r = std::round(x);
   if (r >= 2147483647.0) return 2147483647;
   if (r <= -2147483648.0) return -2147483647 - 1;
   return static_cast<std::int32_t>(r);
-}
-
-bool supported_baud(std::int32_t baud) {
-  return protocol::is_supported_baud(baud);
 }
 
 /// The session's configuration values (what actions change, what RESET restores).
@@ -172,7 +166,8 @@ struct Servo::Impl {
     fix(key::kFilterPositionCount, 0, 255);
     fix(key::kMaxMotorDuty, 0, 1023);
     fix(key::kRcMode, 0, 2);
-    if (!supported_baud(img[key::kBaud])) img[key::kBaud] = static_cast<std::int32_t>(identity.factory_baud);
+    if (!protocol::is_supported_baud(img[key::kBaud]))
+      img[key::kBaud] = static_cast<std::int32_t>(identity.factory_baud);
     if (auto it = img.find(key::kFirstPosition); it != img.end())
       it->second = std::clamp(it->second, -1800, 1800);
     eeprom = std::move(img);
@@ -672,7 +667,7 @@ struct Servo::Impl {
       case Cmd::CLed: if (have) store_both(key::kLed, v, session.led); return;
       case Cmd::CGyre: if (have && v != 0) store_both(key::kGyre, v, session.gyre); return;
       case Cmd::CId: if (have) write_eeprom(key::kId, v); return;  // after RESET
-      case Cmd::CBaud: if (have && supported_baud(v)) write_eeprom(key::kBaud, v); return;  // exact rates; after RESET
+      case Cmd::CBaud: if (have && protocol::is_supported_baud(v)) write_eeprom(key::kBaud, v); return;  // exact rates; after RESET
       case Cmd::CFirstPos:
         if (have) {
           write_eeprom(key::kFirstPosition, v);
