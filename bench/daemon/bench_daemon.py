@@ -130,16 +130,23 @@ class PacedEcho:
         return dict(zip(("count", "p50", "p90", "p99", "max"), (int(x) for x in m.groups())))
 
 
+BYTE_S = 10.0 / 115200  # 10 bits per byte at 115200
+LATENCY_S = 150e-6      # BusConfig::reply_latency_us
+
+
+def wire_model_s(q, r):
+    """The modelled round trip: query and reply bytes on the wire plus the firmware latency."""
+    return (len(q) + len(r)) * BYTE_S + LATENCY_S
+
+
 def added_delays(port, ids, count):
-    """Reply time minus the wire model (query + reply bytes, firmware latency) of `count` QD queries."""
-    byte_s = 10.0 / 115200
-    latency_s = 150e-6  # BusConfig::reply_latency_us
+    """Reply time minus the wire model of `count` QD queries."""
     out = []
     for i in range(count):
         q = b"#%dQD\r" % ids[i % len(ids)]
         rtt, r = round_trip(port, q)
         if r.endswith(b"\r"):
-            out.append(rtt - ((len(q) + len(r)) * byte_s + latency_s))
+            out.append(rtt - wire_model_s(q, r))
         time.sleep(0.002)
     return out
 
@@ -268,7 +275,7 @@ def main():
             q = fmt % (i % 8) + b"#0QD\r"
             rtt, r = round_trip(port, q)
             if r.endswith(b"\r"):
-                delays.append(rtt - ((len(q) + len(r)) * 10.0 / 115200 + 150e-6))
+                delays.append(rtt - wire_model_s(q, r))
             time.sleep(0.005)
         after[name] = delays
     port.close()
