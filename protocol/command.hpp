@@ -17,28 +17,28 @@ enum class Kind : std::uint8_t {
   Config,    ///< writes EEPROM (C...), some also change the session at once
 };
 
-/// Every command of the protocol page and of firmware 368–370 that clients send.
-/// One enumerator per distinct meaning; a few rows share one (RESET and RS).
+/// Every command with behaviour of its own (moves, queries derived from the
+/// sensors, RESET ...), one enumerator per distinct meaning; a few rows share one
+/// (RESET and RS). Every plain parameter command (set, store or read one value of
+/// protocol/parameters.hpp) is Cmd::Parameter, its row naming the parameter.
 enum class Cmd : std::uint8_t {
   // actions
   Limp, Halt,
-  MoveDeg, MoveRel, MovePulse, WheelDeg, WheelRpm,
-  OriginOffset, AngularRange, MaxSpeedDeg, MaxSpeedRpm, Led, Gyre,
-  AngularStiffness, HoldingStiffness, Acceleration, Deceleration, MotionControl,
-  FilterPositionCount, MaxMotorDuty, IPE,
+  MoveDeg, MoveRel, MovePulse, WheelDeg, WheelRpm, MaxSpeedRpm,
   Reset, Default, Update, Confirm,
   // queries
   QStatus, QPosDeg, QTarget, QPosPulse, QWheelDeg, QWheelRpm, QSpeedPulse,
-  QOriginOffset, QAngularRange, QMaxSpeedDeg, QMaxSpeedRpm, QLed, QGyre, QId, QBaud,
-  QFirstPos, QModel, QSerial, QFirmware, QVoltage, QTemperature, QCurrent,
-  QAngularStiffness, QHoldingStiffness, QAcceleration, QDeceleration, QMotionControl,
-  QBlink, QFilterPositionCount, QMaxMotorDuty, QVT, QIPE,
+  QMaxSpeedDeg, QMaxSpeedRpm, QId, QBaud,
+  QFirstPos, QModel, QSerial, QFirmware, QVoltage, QTemperature, QCurrent, QVT,
   // configuration
-  COriginOffset, CAngularRange, CMaxSpeedDeg, CMaxSpeedRpm, CLed, CGyre, CId, CBaud,
-  CFirstPos, CRcMode, CAngularStiffness, CHoldingStiffness, CAcceleration, CDeceleration,
-  CMotionControl, CBlink, CFilterPositionCount, CMaxMotorDuty, CIPE,
+  CMaxSpeedRpm, CFirstPos, CRcMode,
+  // set (action), store (config) or read (query) one parameter: CommandSpec::param
+  Parameter,
   Count_
 };
+
+/// CommandSpec::param of a row that is not a parameter command.
+inline constexpr std::int16_t kNoParam = -1;
 
 /// Modifiers that may follow an action's value, e.g. `#5D1423CH400`.
 enum class Mod : std::uint8_t { T, S, SD, CH, CL, Count_ };
@@ -74,6 +74,7 @@ struct CommandSpec {
   bool changes_session;      ///< config rows: also changes the session value at once
   std::string_view reply;    ///< query rows: the reply's letters (normally == letters)
   std::string_view summary;  ///< one line for --list-commands and the README
+  std::int16_t param = kNoParam;  ///< Cmd::Parameter rows: index into protocol::kParams
 };
 
 /// True when a row takes TRUE/FALSE as 1/0 (`#5EMTrue`): a non-query row whose
@@ -107,22 +108,22 @@ const CommandSpec* find_command(std::string_view letters);
 /// Longest row whose letters are a prefix of `letters` (upper case), or nullptr.
 const CommandSpec* longest_prefix_command(std::string_view letters);
 
-/// The row of a given Cmd (the first, when several rows share it). Cmd::CIPE and
-/// Cmd::CMaxMotorDuty deliberately have no row (no evidence clients send them):
-/// check has_row() first; for them spec_of returns an unrelated row.
+/// The row of a given Cmd (the first, when several rows share it; for
+/// Cmd::Parameter, the first parameter row).
 const CommandSpec& spec_of(Cmd cmd);
 
 /// True when some row of the table carries this Cmd.
 bool has_row(Cmd cmd);
 
 /// The checks of self_check() on arbitrary rows (tests feed it bad tables).
-/// require_every_cmd: every Cmd except the deliberately rowless ones needs a row.
+/// require_every_cmd: every Cmd needs a row.
 /// Returns "" when fine, else a description of the first problem.
 std::string check_table(std::span<const CommandSpec> rows, std::span<const ModifierSpec> mods,
                         bool require_every_cmd);
 
 /// Checks the table: no duplicate letters, no row that can never be reached
-/// (shadowed), every Cmd has a row, ranges sane. Returns an empty string when
+/// (shadowed), every Cmd has a row, ranges sane, and the parameter table's
+/// check_parameters(). Returns an empty string when
 /// fine, else a description of the first problem. Called at daemon start-up.
 std::string_view self_check();
 

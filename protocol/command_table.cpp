@@ -3,8 +3,11 @@
 // UPDATE, CONFIRM) plus the firmware 368–370 commands real clients send.
 // Sources: reference/lss-protocol.txt (the page), DESIGN.md (rulings), and the
 // letters sent by the official Arduino/Python libraries and the ROS 2 bus
-// library (read, not copied). Lookup, the self-check and --list-commands all
-// come from this file's rows. Pure: standard library only.
+// library (read, not copied). Rows with behaviour are written here; the rows of
+// plain parameters (set/store/read one value) are generated at compile time from
+// the parameter table (protocol/parameters.hpp), which holds their letters and
+// ranges. Lookup, the self-check and --list-commands all come from the
+// resulting rows. Pure: standard library only.
 #include <algorithm>
 #include <array>
 #include <limits>
@@ -12,6 +15,7 @@
 
 #include "protocol/command.hpp"
 #include "protocol/command_index.hpp"
+#include "protocol/parameters.hpp"
 
 namespace lss::protocol {
 namespace {
@@ -49,8 +53,14 @@ constexpr ValueUse kReq = ValueUse::Required;
 constexpr RangeRule kClamp = RangeRule::Clamp;
 constexpr RangeRule kIgnore = RangeRule::Ignore;
 
+// The range of a parameter row, for the hand-written rows that read it.
+constexpr const ParamSpec& param(std::string_view key) { return kParams[param_index(key)]; }
+
 // clang-format off
-constexpr std::array kRows = {
+// Rows with behaviour of their own. Plain parameter commands (O, CO, QO, LED ...)
+// are generated from protocol/parameters.hpp below; only what a parameter row
+// cannot say is written here.
+constexpr std::array kOwnRows = {
   // ---- actions (page: Regular #1–#15, #28–#30; Advanced A1–A5; firmware 368–370)
   act("L",       Cmd::Limp,  kNone, 0, 0, kIgnore, "", kNoMods, "Limp: motor unpowered, horn free"),
   act("H",       Cmd::Halt,  kNone, 0, 0, kIgnore, "", kNoMods, "Halt & hold the present position"),
@@ -60,20 +70,7 @@ constexpr std::array kRows = {
   act("P",       Cmd::MovePulse, kReq, 500, 2500, kClamp, "us", kPulseMods, "Move to an RC pulse position (SSC-32 style), clamped to 500..2500"),
   act("WD",      Cmd::WheelDeg, kReq, kMin, kMax, kIgnore, "0.1 deg/s", kWheelMods, "Wheel mode at a speed in tenths of deg/s"),
   act("WR",      Cmd::WheelRpm, kReq, kMin, kMax, kIgnore, "rpm", kWheelMods, "Wheel mode at a speed in rpm"),
-  act("O",       Cmd::OriginOffset, kReq, -3600, 3600, kIgnore, "0.1 deg", kNoMods, "Origin offset for the session"),
-  act("AR",      Cmd::AngularRange, kReq, 1, 3600, kClamp, "0.1 deg", kNoMods, "Angular range (P and RC mode) for the session"),
-  act("SD",      Cmd::MaxSpeedDeg, kReq, 0, 36000, kClamp, "0.1 deg/s", kNoMods, "Maximum speed for the session (SD and SR set one quantity)"),
-  act("SR",      Cmd::MaxSpeedRpm, kReq, 0, 600, kClamp, "rpm", kNoMods, "Maximum speed for the session in rpm"),
-  act("LED",     Cmd::Led, kReq, 0, 7, kIgnore, "colour 0-7", kNoMods, "LED colour for the session (0 off, 1 red ... 7 white)"),
-  act("G",       Cmd::Gyre, kReq, -1, 1, kIgnore, "1 CW / -1 CCW", kNoMods, "Gyre (rotation direction) for the session"),
-  act("AS",      Cmd::AngularStiffness, kReq, -10, 10, kIgnore, "", kNoMods, "Angular stiffness for the session"),
-  act("AH",      Cmd::HoldingStiffness, kReq, -10, 10, kIgnore, "", kNoMods, "Angular holding stiffness for the session"),
-  act("AA",      Cmd::Acceleration, kReq, 1, 100, kClamp, "10 deg/s^2", kNoMods, "Angular acceleration for the session"),
-  act("AD",      Cmd::Deceleration, kReq, 1, 100, kClamp, "10 deg/s^2", kNoMods, "Angular deceleration for the session"),
-  act("EM",      Cmd::MotionControl, kReq, 0, 1, kIgnore, "0/1", kNoMods, "Enable (1) or disable (0) the motion controller; EMTrue/EMFalse accepted"),
-  act("FPC",     Cmd::FilterPositionCount, kReq, 0, 255, kIgnore, "samples", kNoMods, "Position filter count for the session (fw 368+, default 5)"),
-  act("MMD",     Cmd::MaxMotorDuty, kReq, 0, 1023, kClamp, "duty /1023", kNoMods, "Maximum motor duty for the session (fw 368+, default 1023)"),
-  act("IPE",     Cmd::IPE, kReq, kMin, kMax, kIgnore, "", kNoMods, "IPE (fw 370; effect undocumented: value kept and reported by QIPE)"),
+  act("SR",      Cmd::MaxSpeedRpm, kReq, 0, 600, kClamp, "rpm", kNoMods, "Maximum speed for the session in rpm (the SD quantity)"),
   act("RESET",   Cmd::Reset, kNone, 0, 0, kIgnore, "", kNoMods, "Soft reset: deaf ~1.25 s, session restored from EEPROM"),
   act("RS",      Cmd::Reset, kNone, 0, 0, kIgnore, "", kNoMods, "Soft reset (short form of RESET)"),
   act("DEFAULT", Cmd::Default, kNone, 0, 0, kIgnore, "", kNoMods, "Arm a factory-default restore; needs CONFIRM next"),
@@ -87,12 +84,8 @@ constexpr std::array kRows = {
   qry("QWD",  Cmd::QWheelDeg, "0.1 deg/s", "Wheel speed in tenths of deg/s"),
   qry("QWR",  Cmd::QWheelRpm, "rpm", "Wheel speed in rpm"),
   qry("QS",   Cmd::QSpeedPulse, "us/s", "Speed in pulse units"),
-  qry("QO",   Cmd::QOriginOffset, "0.1 deg", "Origin offset (QO1: EEPROM)"),
-  qry("QAR",  Cmd::QAngularRange, "0.1 deg", "Angular range (QAR1: EEPROM)"),
   qry("QSD",  Cmd::QMaxSpeedDeg, "0.1 deg/s", "Max speed: 0 session, 1 EEPROM, 2 instantaneous, 3 target travel"),
   qry("QSR",  Cmd::QMaxSpeedRpm, "rpm", "Max speed in rpm: 0 session, 1 EEPROM, 2 instantaneous, 3 target travel"),
-  qry("QLED", Cmd::QLed, "colour 0-7", "LED colour (QLED1: EEPROM)"),
-  qry("QG",   Cmd::QGyre, "1 / -1", "Gyre direction (QG1: EEPROM)"),
   qry("QID",  Cmd::QId, "id", "ID; `QID<n>` = delayed reply (about 200 us + id x n us) for bus scans", 10000),
   qry("QB",   Cmd::QBaud, "bit/s", "Baud rate (reports a CB value before the RESET)"),
   qry("QFD",  Cmd::QFirstPos, "0.1 deg", "First position, or DIS when none is stored"),
@@ -102,35 +95,54 @@ constexpr std::array kRows = {
   qry("QV",   Cmd::QVoltage, "mV", "Supply voltage"),
   qry("QT",   Cmd::QTemperature, "0.1 degC", "Internal temperature"),
   qry("QC",   Cmd::QCurrent, "mA", "Motor current"),
-  qry("QAS",  Cmd::QAngularStiffness, "", "Angular stiffness (QAS1: EEPROM)"),
-  qry("QAH",  Cmd::QHoldingStiffness, "", "Angular holding stiffness (QAH1: EEPROM)"),
-  qry("QAA",  Cmd::QAcceleration, "10 deg/s^2", "Angular acceleration (QAA1: EEPROM)"),
-  qry("QAD",  Cmd::QDeceleration, "10 deg/s^2", "Angular deceleration (QAD1: EEPROM)"),
-  qry("QEM",  Cmd::QMotionControl, "0/1", "Motion control enabled (QEM1: EEPROM)"),
-  qry("QLB",  Cmd::QBlink, "mask 0-63", "LED blinking mask (QLB1: EEPROM)"),
-  qry("QFPC", Cmd::QFilterPositionCount, "samples", "Position filter count (fw 368+)"),
-  qry("QMMD", Cmd::QMaxMotorDuty, "duty /1023", "Maximum motor duty (fw 368+)"),
   qry("QVT",  Cmd::QVT, "", "QVT (fw 368+; reported value, meaning undocumented)"),
-  qry("QIPE", Cmd::QIPE, "", "The IPE value (fw 370; seen in the ROS 2 bus library)"),
-  // ---- configuration (EEPROM); "session" = also changes the session at once
-  cfg("CO",   Cmd::COriginOffset, kReq, -3600, 3600, kIgnore, "0.1 deg", true, "Store the origin offset"),
-  cfg("CAR",  Cmd::CAngularRange, kReq, 1, 3600, kClamp, "0.1 deg", true, "Store the angular range"),
-  cfg("CSD",  Cmd::CMaxSpeedDeg, kReq, 0, 36000, kClamp, "0.1 deg/s", true, "Store the maximum speed (CSD and CSR set one quantity)"),
-  cfg("CSR",  Cmd::CMaxSpeedRpm, kReq, 0, 600, kClamp, "rpm", true, "Store the maximum speed in rpm"),
-  cfg("CLED", Cmd::CLed, kReq, 0, 7, kIgnore, "colour 0-7", true, "Store the LED colour"),
-  cfg("CG",   Cmd::CGyre, kReq, -1, 1, kIgnore, "1 CW / -1 CCW", true, "Store the gyre direction"),
-  cfg("CID",  Cmd::CId, kReq, 0, 250, kIgnore, "id 0-250", false, "Store the ID (takes effect after RESET)"),
-  cfg("CB",   Cmd::CBaud, kReq, 9600, 921600, kIgnore, "bit/s", false, "Store the baud (after RESET; QB reports it at once)"),
-  cfg("CFD",  Cmd::CFirstPos, kOpt, -1800, 1800, kClamp, "0.1 deg", false, "Store the first position; no value clears it"),
+  // ---- configuration (EEPROM)
+  cfg("CSR",  Cmd::CMaxSpeedRpm, kReq, 0, 600, kClamp, "rpm", true, "Store the maximum speed in rpm (the CSD quantity)"),
+  cfg("CFD",  Cmd::CFirstPos, kOpt, param("first_position_ddeg").min, param("first_position_ddeg").max,
+      param("first_position_ddeg").rule, "0.1 deg", false, "Store the first position; no value clears it"),
   cfg("CRC",  Cmd::CRcMode, kOpt, kMin, kMax, kIgnore, "mode", false, "RC mode after RESET: 1 position, 2 wheel, other/no value serial"),
-  cfg("CAS",  Cmd::CAngularStiffness, kOpt, -10, 10, kIgnore, "", true, "Store the angular stiffness; no value stores the session value (page: #5CAS)"),
-  cfg("CAH",  Cmd::CHoldingStiffness, kReq, -10, 10, kIgnore, "", true, "Store the angular holding stiffness"),
-  cfg("CAA",  Cmd::CAcceleration, kReq, 1, 100, kClamp, "10 deg/s^2", true, "Store the angular acceleration"),
-  cfg("CAD",  Cmd::CDeceleration, kReq, 1, 100, kClamp, "10 deg/s^2", true, "Store the angular deceleration"),
-  cfg("CEM",  Cmd::CMotionControl, kReq, 0, 1, kIgnore, "0/1", true, "Store motion control on/off (fw 368+)"),
-  cfg("CLB",  Cmd::CBlink, kReq, 0, 63, kIgnore, "mask 0-63", true, "Store the LED blinking mask (also changes the session)"),
-  cfg("CFPC", Cmd::CFilterPositionCount, kReq, 0, 255, kIgnore, "samples", true, "Store the position filter count (fw 368+)"),
 };
+// clang-format on
+
+constexpr std::size_t count_param_rows() {
+  std::size_t n = 0;
+  for (const ParamSpec& p : kParams) n += !p.action.empty() + !p.config.empty() + !p.query.empty();
+  return n;
+}
+
+/// The command row of one form of parameter row p (letters non-empty).
+constexpr CommandSpec param_row(const ParamSpec& p, std::size_t index, Kind kind) {
+  const auto i = static_cast<std::int16_t>(index);
+  switch (kind) {
+    case Kind::Action:
+      return {p.action, kind, Cmd::Parameter, kReq, p.min, p.max, p.rule, p.units, kNoMods, false, {}, p.summary, i};
+    case Kind::Query:  // the value is the query's modifier: 1 EEPROM, else session
+      return {p.query, kind, Cmd::Parameter, kOpt, 0, 3, kIgnore, p.units, kNoMods, false, p.query, p.summary, i};
+    case Kind::Config:
+    case Kind::Modifier:
+      break;
+  }
+  return {p.config, Kind::Config, Cmd::Parameter, p.config_value, p.min, p.max, p.rule, p.units, kNoMods,
+          p.config_changes_session && p.session, {}, p.summary, i};
+}
+
+constexpr std::string_view letters_of(const ParamSpec& p, Kind kind) {
+  return kind == Kind::Action ? p.action : kind == Kind::Query ? p.query : p.config;
+}
+
+/// The whole table: per kind (actions, queries, configuration), the own rows
+/// then the parameter rows.
+constexpr auto kRows = [] {
+  std::array<CommandSpec, kOwnRows.size() + count_param_rows()> out{};
+  std::size_t n = 0;
+  for (Kind kind : {Kind::Action, Kind::Query, Kind::Config}) {
+    for (const CommandSpec& r : kOwnRows)
+      if (r.kind == kind) out[n++] = r;
+    for (std::size_t i = 0; i < kParams.size(); ++i)
+      if (!letters_of(kParams[i], kind).empty()) out[n++] = param_row(kParams[i], i, kind);
+  }
+  return out;
+}();
 
 constexpr std::array kModifiers = {
   ModifierSpec{"T",  Mod::T,  0, kMax, "ms", "Timed move (P, D, MD)"},
@@ -140,10 +152,6 @@ constexpr std::array kModifiers = {
   ModifierSpec{"CL", Mod::CL, 0, kMax, "mA", "Current limp (D, MD, WD, WR)"},
 };
 // clang-format on
-
-/// Cmd values that deliberately have no row: CIPE (no client or firmware
-/// source found that sends it) and MaxMotorDuty's config form (none exists).
-constexpr bool intentionally_rowless(Cmd c) { return c == Cmd::CIPE || c == Cmd::CMaxMotorDuty; }
 
 struct Index {
   std::array<std::uint64_t, kRows.size()> keys{};
@@ -223,8 +231,7 @@ const ModifierSpec& modifier_spec(Mod m) { return kModifiers[static_cast<std::si
 
 const CommandSpec& spec_of(Cmd cmd) {
   const CommandSpec* s = cmd < Cmd::Count_ ? index().by_cmd[static_cast<std::size_t>(cmd)] : nullptr;
-  // A rowless Cmd (CIPE) is a programming error of the caller; answer with a
-  // harmless row rather than dereferencing null.
+  // Every Cmd has a row (self_check); an out-of-range Cmd is the caller's bug.
   return s != nullptr ? *s : kRows.front();
 }
 
@@ -276,7 +283,6 @@ std::string check_table(std::span<const CommandSpec> rows, std::span<const Modif
   if (require_every_cmd) {
     for (unsigned c = 0; c < static_cast<unsigned>(Cmd::Count_); ++c) {
       const Cmd cmd = static_cast<Cmd>(c);
-      if (intentionally_rowless(cmd)) continue;
       bool found = false;
       for (const CommandSpec& r : rows) found = found || r.cmd == cmd;
       if (!found) return "Cmd #" + std::to_string(c) + " has no row";
@@ -285,8 +291,26 @@ std::string check_table(std::span<const CommandSpec> rows, std::span<const Modif
   return {};
 }
 
+std::string check_parameters() {
+  for (std::size_t i = 0; i < kParams.size(); ++i) {
+    const ParamSpec& p = kParams[i];
+    const std::string name = "parameter '" + std::string(p.key) + "'";
+    if (p.key.empty()) return "a parameter without a key";
+    for (std::size_t j = i + 1; j < kParams.size(); ++j)
+      if (kParams[j].key == p.key) return name + ": duplicate key";
+    if (p.min > p.max) return name + ": min > max";
+    if (p.from == DefaultFrom::Table && !param_value_ok(p, p.factory_default)) return name + ": invalid default";
+    if (!p.session && (!p.action.empty() || p.config_changes_session)) return name + ": no session value to set";
+    if (p.summary.empty()) return name + ": no summary";
+  }
+  return {};
+}
+
 std::string_view self_check() {
-  static const std::string result = check_table(kRows, kModifiers, true);
+  static const std::string result = [] {
+    std::string r = check_parameters();
+    return r.empty() ? check_table(kRows, kModifiers, true) : r;
+  }();
   return result;
 }
 

@@ -1,9 +1,11 @@
-// Renders the command table as Markdown; everything comes from the rows.
+// Renders the command table and the parameter table as Markdown; everything
+// comes from the rows.
 #include "protocol/markdown.hpp"
 
 #include <limits>
 
 #include "protocol/command.hpp"
+#include "protocol/parameters.hpp"
 
 namespace lss::protocol {
 namespace {
@@ -55,6 +57,36 @@ std::string session(const CommandSpec& r) {
   return "";
 }
 
+std::string factory(const ParamSpec& p) {
+  switch (p.from) {
+    case DefaultFrom::Table: return std::to_string(p.factory_default);
+    case DefaultFrom::Model: return "per model (models/servo-models.toml)";
+    case DefaultFrom::Identity: return "the bus configuration's";
+    case DefaultFrom::None: return "absent";
+  }
+  return "";
+}
+
+std::string letters(std::string_view l) { return l.empty() ? "" : "`" + std::string(l) + "`"; }
+
+std::string parameters_markdown() {
+  std::string out;
+  out += "\nServo parameters (EEPROM keys; the `eeprom` table of a config file and the control API's ";
+  out += "`session`/`eeprom` objects use them):\n\n";
+  out += "| key | range | out of range | factory | action | config | query | config also sets the session | units | summary |\n";
+  out += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const ParamSpec& p : kParams) {
+    const std::string range = p.check == ValueCheck::Baud ? "the supported bauds" : bound(p.min) + ".." + bound(p.max);
+    const std::string extra = p.check == ValueCheck::NonZero ? ", not 0" : "";
+    const std::string session = p.config.empty() ? "" : p.config_changes_session ? "yes" : "after RESET";
+    out += "| `" + std::string(p.key) + "` | " + range + extra + " | " +
+           (p.rule == RangeRule::Clamp ? "clamped" : "ignored") + " | " + factory(p) + " | " + letters(p.action) +
+           " | " + letters(p.config) + " | " + letters(p.query) + " | " + session + " | " + std::string(p.units) +
+           " | " + std::string(p.summary) + " |\n";
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string command_table_markdown() {
@@ -71,6 +103,7 @@ std::string command_table_markdown() {
   for (const ModifierSpec& m : modifier_table())
     out += "| `" + std::string(m.letters) + "` | modifier | " + bound(m.min) + ".." + bound(m.max) +
            ", else the frame is ignored | " + std::string(m.units) + " | " + std::string(m.summary) + " |\n";
+  out += parameters_markdown();
   return out;
 }
 

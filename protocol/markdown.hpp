@@ -7,7 +7,8 @@
 namespace lss::protocol {
 
 /// The command and modifier tables as Markdown (letters, kind, value/range,
-/// units, modifiers, session effect, summary), generated from the rows.
+/// units, modifiers, session effect, summary), then the parameter table (key,
+/// range, rule, factory value, letters, units), generated from the rows.
 std::string command_table_markdown();
 
 }  // namespace lss::protocol

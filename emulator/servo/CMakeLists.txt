@@ -3,6 +3,7 @@
 # hook below so both engineers can edit without touching each other's lines.
 add_library(lss_servo STATIC
   servo.cpp
+  parameters.cpp
   motion_profile.cpp
   protection.cpp
   model_table.cpp

@@ -13,6 +13,7 @@
 //    voltage debounce.
 #include "emulator/servo/model_table.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -37,6 +38,25 @@ constexpr FirmwareRow kFirmwareRows[] = {
 
 std::int32_t to_i32(double x) { return static_cast<std::int32_t>(std::lround(x)); }
 
+/// The factory value of each parameter row: the table's default, or for rows
+/// marked DefaultFrom::Model the model's figure below (one entry per such row).
+FactoryValues factory_values(const physics::ServoModel& m) {
+  const std::pair<std::size_t, std::int32_t> from_model[] = {
+      {param::kMaxSpeed, to_i32(m.default_max_speed_deg_s * 10.0)},
+  };
+  FactoryValues f{};
+  for (std::size_t i = 0; i < protocol::kParamCount; ++i) {
+    const protocol::ParamSpec& p = protocol::kParams[i];
+    if (p.from == protocol::DefaultFrom::Table) f[i] = p.factory_default;
+    if (p.from != protocol::DefaultFrom::Model) continue;
+    const auto* it = std::find_if(std::begin(from_model), std::end(from_model), [&](const auto& e) { return e.first == i; });
+    if (it == std::end(from_model))
+      throw physics::PhysicsConfigError("model table: no model value for parameter " + std::string(p.key));
+    f[i] = it->second;
+  }
+  return f;
+}
+
 ModelSpec make(const FirmwareRow& fw, const physics::ServoModel& m) {
   ModelSpec s;
   s.model = fw.model;
@@ -45,7 +65,7 @@ ModelSpec make(const FirmwareRow& fw, const physics::ServoModel& m) {
   s.firmware_detail[1] = 0;
   s.firmware_detail[2] = 0;
   s.physical_max_speed_ddeg_s = to_i32(m.ref_no_load_speed_12v_rad_s * 180.0 / std::numbers::pi * 10.0);
-  s.defaults.max_speed_ddeg_s = to_i32(m.default_max_speed_deg_s * 10.0);
+  s.factory = factory_values(m);
   s.protection.case_temp_limit_dc = to_i32(m.max_case_temp_c * 10.0);
   s.protection.voltage_min_mv = to_i32(m.min_voltage_v * 1000.0);
   s.protection.voltage_max_mv = to_i32(m.max_voltage_v * 1000.0);

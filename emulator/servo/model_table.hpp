@@ -1,4 +1,5 @@
-// Per-model facts the firmware needs: factory EEPROM defaults, firmware version
+// Per-model facts the firmware needs: factory EEPROM values (the parameter
+// table's defaults, with the model's own where a row says so), firmware version
 // numbers, physical speed limits, protection (safe-mode) limits and the motor
 // constants the control law uses. Physical figures (default and no-load speed,
 // protection limits, motor constants) come from THE physics data table,
@@ -11,27 +12,9 @@
 #include <string_view>
 
 #include "emulator/servo/controller.hpp"
+#include "emulator/servo/parameters.hpp"
 
 namespace lss::servo {
-
-/// Factory EEPROM values (what DEFAULT + CONFIRM restores), in protocol units.
-struct FactoryDefaults {
-  std::int32_t origin_ddeg = 0;              ///< CO
-  std::int32_t angular_range_ddeg = 1800;    ///< CAR
-  std::int32_t max_speed_ddeg_s = 3600;      ///< CSD (CSR is the same quantity in rpm)
-  std::int32_t led = 0;                      ///< CLED
-  std::int32_t gyre = 1;                     ///< CG
-  std::int32_t angular_stiffness = 0;        ///< CAS
-  std::int32_t holding_stiffness = 4;        ///< CAH
-  std::int32_t acceleration = 100;           ///< CAA, units of 10 °/s²
-  std::int32_t deceleration = 100;           ///< CAD, units of 10 °/s²
-  std::int32_t motion_control = 1;           ///< CEM
-  std::int32_t blink = 0;                    ///< CLB
-  std::int32_t filter_position_count = 5;    ///< CFPC
-  std::int32_t max_motor_duty = 1023;        ///< CMMD
-  std::int32_t ipe = 0;                      ///< CIPE
-  std::int32_t rc_mode = 0;                  ///< CRC: 0 serial, 1 RC position, 2 RC wheel
-};
 
 /// Safe-mode limits (Q1 reasons 1–3).
 struct ProtectionLimits {
@@ -51,7 +34,7 @@ struct ModelSpec {
   std::int32_t firmware_version = 370;       ///< QF
   std::int32_t firmware_detail[3] = {370, 0, 0};  ///< QF1, QF2, QF3
   std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at 12 V: SD/WD are capped here
-  FactoryDefaults defaults;
+  FactoryValues factory{};                   ///< factory EEPROM value per parameter row (identity rows: 0)
   ProtectionLimits protection;
   ControllerMotor motor;                     ///< constants the control law needs
 };

@@ -9,9 +9,9 @@
 #include <numbers>
 
 #include "emulator/servo/controller.hpp"
-#include "emulator/servo/eeprom_keys.hpp"
 #include "emulator/servo/model_table.hpp"
 #include "emulator/servo/motion_profile.hpp"
+#include "emulator/servo/parameters.hpp"
 #include "emulator/servo/protection.hpp"
 #include "protocol/bauds.hpp"
 
@@ -40,26 +40,6 @@ std::int32_t round_i32(double x) {
   if (r <= -2147483648.0) return -2147483647 - 1;
   return static_cast<std::int32_t>(r);
 }
-
-/// The session's configuration values (what actions change, what RESET restores).
-struct Session {
-  std::uint8_t id = 0;
-  std::uint32_t baud = 115200;
-  std::int32_t origin_ddeg = 0;
-  std::int32_t angular_range_ddeg = 1800;
-  std::int32_t max_speed_ddeg_s = 3600;
-  std::int32_t led = 0;
-  std::int32_t gyre = 1;
-  std::int32_t angular_stiffness = 0;
-  std::int32_t holding_stiffness = 4;
-  std::int32_t acceleration = 100;
-  std::int32_t deceleration = 100;
-  std::int32_t motion_control = 1;
-  std::int32_t blink = 0;
-  std::int32_t filter_position_count = 5;
-  std::int32_t max_motor_duty = 1023;
-  std::int32_t ipe = 0;
-};
 
 enum class MotionMode : std::uint8_t { Limp, Position, FullSpeed, Wheel };
 enum class Pending : std::uint8_t { None, Default, Update };
@@ -110,100 +90,37 @@ struct Servo::Impl {
   Impl(ServoIdentity id, ServoTiming t, EepromStore& s)
       : identity(std::move(id)), timing(t), store(s), spec(model_spec(identity.model)),
         protection(spec.protection) {
-    eeprom = factory_image();
+    eeprom = factory_image(factory());
     session_from_eeprom();
   }
 
   // ---------------------------------------------------------------- EEPROM
 
-  EepromImage factory_image() const {
-    const FactoryDefaults& f = spec.defaults;
-    return EepromImage{
-        {key::kId, identity.factory_id},
-        {key::kBaud, static_cast<std::int32_t>(identity.factory_baud)},
-        {key::kOrigin, f.origin_ddeg},
-        {key::kAngularRange, f.angular_range_ddeg},
-        {key::kMaxSpeed, f.max_speed_ddeg_s},
-        {key::kLed, f.led},
-        {key::kGyre, f.gyre},
-        {key::kAngularStiffness, f.angular_stiffness},
-        {key::kHoldingStiffness, f.holding_stiffness},
-        {key::kAcceleration, f.acceleration},
-        {key::kDeceleration, f.deceleration},
-        {key::kMotionControl, f.motion_control},
-        {key::kBlink, f.blink},
-        {key::kFilterPositionCount, f.filter_position_count},
-        {key::kMaxMotorDuty, f.max_motor_duty},
-        {key::kIpe, f.ipe},
-        {key::kRcMode, f.rc_mode},
-    };
+  /// The factory image of this servo: the model's values, the identity's ID and baud.
+  FactoryValues factory() const {
+    FactoryValues f = spec.factory;
+    f[param::kId] = identity.factory_id;
+    f[param::kBaud] = static_cast<std::int32_t>(identity.factory_baud);
+    return f;
   }
 
-  /// Loads the stored image; absent keys get factory values, out-of-range values
-  /// are corrected (a damaged value never crashes the firmware).
+  /// Loads the stored image; absent keys get factory values, invalid values are
+  /// corrected (a damaged value never crashes the firmware).
   void load_eeprom() {
-    EepromImage img = factory_image();
-    if (auto stored = store.load(identity.serial)) {
-      for (const auto& [k, v] : *stored) img[k] = v;
-    }
-    auto fix = [&](const char* k, std::int32_t lo, std::int32_t hi) {
-      auto it = img.find(k);
-      if (it != img.end() && (it->second < lo || it->second > hi)) it->second = factory_image().at(k);
-    };
-    fix(key::kId, 0, 250);
-    fix(key::kOrigin, -3600, 3600);
-    fix(key::kAngularRange, 1, 3600);
-    fix(key::kMaxSpeed, 0, 36000);
-    fix(key::kLed, 0, 7);
-    fix(key::kGyre, -1, 1);
-    if (img[key::kGyre] == 0) img[key::kGyre] = 1;
-    fix(key::kAngularStiffness, -10, 10);
-    fix(key::kHoldingStiffness, -10, 10);
-    fix(key::kAcceleration, 1, 100);
-    fix(key::kDeceleration, 1, 100);
-    fix(key::kMotionControl, 0, 1);
-    fix(key::kBlink, 0, 63);
-    fix(key::kFilterPositionCount, 0, 255);
-    fix(key::kMaxMotorDuty, 0, 1023);
-    fix(key::kRcMode, 0, 2);
-    if (!protocol::is_supported_baud(img[key::kBaud]))
-      img[key::kBaud] = static_cast<std::int32_t>(identity.factory_baud);
-    if (auto it = img.find(key::kFirstPosition); it != img.end())
-      it->second = std::clamp(it->second, -1800, 1800);
-    eeprom = std::move(img);
+    eeprom = fix_up_eeprom(store.load(identity.serial).value_or(EepromImage{}), factory());
   }
 
-  void write_eeprom(const char* k, std::int32_t v) {
-    eeprom[k] = v;
+  void write_eeprom(std::size_t row, std::int32_t v) {
+    eeprom[key_of(row)] = v;
     store.save(identity.serial, eeprom);
   }
 
-  std::int32_t ee(const char* k) const {
-    auto it = eeprom.find(k);
+  std::int32_t ee(std::size_t row) const {
+    auto it = eeprom.find(key_of(row));
     return it == eeprom.end() ? 0 : it->second;
   }
 
-  /// THE place where a session is rebuilt from EEPROM (power-on, RESET, DEFAULT).
-  void session_from_eeprom() {
-    Session s;
-    s.id = static_cast<std::uint8_t>(ee(key::kId));
-    s.baud = static_cast<std::uint32_t>(ee(key::kBaud));
-    s.origin_ddeg = ee(key::kOrigin);
-    s.angular_range_ddeg = ee(key::kAngularRange);
-    s.max_speed_ddeg_s = ee(key::kMaxSpeed);
-    s.led = ee(key::kLed);
-    s.gyre = ee(key::kGyre) < 0 ? -1 : 1;
-    s.angular_stiffness = ee(key::kAngularStiffness);
-    s.holding_stiffness = ee(key::kHoldingStiffness);
-    s.acceleration = ee(key::kAcceleration);
-    s.deceleration = ee(key::kDeceleration);
-    s.motion_control = ee(key::kMotionControl);
-    s.blink = ee(key::kBlink);
-    s.filter_position_count = ee(key::kFilterPositionCount);
-    s.max_motor_duty = ee(key::kMaxMotorDuty);
-    s.ipe = ee(key::kIpe);
-    session = s;
-  }
+  void session_from_eeprom() { session = lss::servo::session_from_eeprom(eeprom); }
 
   // ----------------------------------------------------------- coordinates
 
@@ -213,19 +130,19 @@ struct Servo::Impl {
   double vel_deg_s() const { return sensors.velocity_rad_s * kDegPerRad; }
   /// Session frame (deg) → user frame (ddeg): origin, then gyre.
   double to_user_ddeg(double session_deg) const {
-    return session.gyre * (session_deg * 10.0 - session.origin_ddeg);
+    return session[param::kGyre] * (session_deg * 10.0 - session[param::kOrigin]);
   }
   double from_user_ddeg(double user_ddeg) const {
-    return (session.origin_ddeg + session.gyre * user_ddeg) / 10.0;
+    return (session[param::kOrigin] + session[param::kGyre] * user_ddeg) / 10.0;
   }
-  double user_velocity_ddeg_s(double session_deg_s) const { return session.gyre * session_deg_s * 10.0; }
+  double user_velocity_ddeg_s(double session_deg_s) const { return session[param::kGyre] * session_deg_s * 10.0; }
 
   /// The virtual position starts as the absolute angle: the user angle reduced to [−180°, 180°).
   void reduce_turns() {
     turn_base_deg = 0.0;
     const double user_deg = to_user_ddeg(pos_deg()) / 10.0;
     const double turns = std::floor((user_deg + 180.0) / 360.0);
-    turn_base_deg = std::isfinite(turns) ? session.gyre * turns * 360.0 : 0.0;
+    turn_base_deg = std::isfinite(turns) ? session[param::kGyre] * turns * 360.0 : 0.0;
   }
 
   // ---------------------------------------------------------------- power
@@ -249,10 +166,10 @@ struct Servo::Impl {
     reduce_turns();
     go_limp();
     target_deg.reset();
-    const std::int32_t rc = ee(key::kRcMode);
+    const std::int32_t rc = ee(param::kRcMode);
     state = (rc == 1 || rc == 2) ? PowerState::Rc : PowerState::Serial;
     if (state == PowerState::Serial) {
-      if (auto it = eeprom.find(key::kFirstPosition); it != eeprom.end())
+      if (auto it = eeprom.find(key_of(param::kFirstPosition)); it != eeprom.end())
         move_to(now_us, from_user_ddeg(it->second), MoveOptions{});
     }
   }
@@ -282,8 +199,8 @@ struct Servo::Impl {
 
   double session_max_speed_deg_s() const {
     const double phys = physical_max_deg_s();
-    if (session.max_speed_ddeg_s <= 0) return phys;  // SD0: no session limit below the physical one
-    return std::min(phys, session.max_speed_ddeg_s / 10.0);
+    if (session[param::kMaxSpeed] <= 0) return phys;  // SD0: no session limit below the physical one
+    return std::min(phys, session[param::kMaxSpeed] / 10.0);
   }
 
   /// The reference the controller follows now: where the profile is (session frame).
@@ -327,7 +244,7 @@ struct Servo::Impl {
     limp_current_ma = opt.cl_ma;
     target_deg = target_session_deg;
     hold_deg = target_session_deg;
-    const bool profiled = session.motion_control != 0 || opt.force_profile;
+    const bool profiled = session[param::kMotionControl] != 0 || opt.force_profile;
     if (!profiled) {
       motion = MotionMode::FullSpeed;
       return;
@@ -336,8 +253,8 @@ struct Servo::Impl {
     lim.max_speed_deg_s = session_max_speed_deg_s();
     if (opt.max_speed_deg_s && *opt.max_speed_deg_s > 0)
       lim.max_speed_deg_s = std::min(physical_max_deg_s(), *opt.max_speed_deg_s);
-    lim.accel_deg_s2 = session.acceleration * kAccelUnitDegS2;
-    lim.decel_deg_s2 = session.deceleration * kAccelUnitDegS2;
+    lim.accel_deg_s2 = session[param::kAcceleration] * kAccelUnitDegS2;
+    lim.decel_deg_s2 = session[param::kDeceleration] * kAccelUnitDegS2;
     profile = MotionProfile::plan(p0, v0, target_session_deg, lim, opt.min_duration_s);
     profile_start_us = now_us;
     motion = MotionMode::Position;
@@ -348,12 +265,12 @@ struct Servo::Impl {
     start_state(now_us, p0, v0);
     clear_stuck();
     const double phys = physical_max_deg_s();
-    const double v1 = std::clamp(session.gyre * user_ddeg_s / 10.0, -phys, phys);
+    const double v1 = std::clamp(session[param::kGyre] * user_ddeg_s / 10.0, -phys, phys);
     halt_current_ma = opt.ch_ma;
     limp_current_ma = opt.cl_ma;
     target_deg.reset();  // no target in wheel mode (QDT empty)
-    ramp = VelocityRamp::plan(v0, v1, session.acceleration * kAccelUnitDegS2,
-                              session.deceleration * kAccelUnitDegS2);
+    ramp = VelocityRamp::plan(v0, v1, session[param::kAcceleration] * kAccelUnitDegS2,
+                              session[param::kDeceleration] * kAccelUnitDegS2);
     ramp_start_us = now_us;
     ramp_start_deg = p0;
     motion = MotionMode::Wheel;
@@ -421,12 +338,12 @@ struct Servo::Impl {
     if (state != PowerState::Serial) return false;
     if (safe != SafeReason::None) return true;  // the page: the LED flashes red in safe mode
     switch (status(now_us)) {
-      case 1: return session.blink & 1;
-      case 6: return session.blink & 2;
-      case 3: return session.blink & 4;
-      case 5: return session.blink & 8;
-      case 2: return session.blink & 16;
-      case 4: return session.blink & 32;
+      case 1: return session[param::kBlink] & 1;
+      case 6: return session[param::kBlink] & 2;
+      case 3: return session[param::kBlink] & 4;
+      case 5: return session[param::kBlink] & 8;
+      case 2: return session[param::kBlink] & 16;
+      case 4: return session[param::kBlink] & 32;
       default: return false;
     }
   }
@@ -437,7 +354,7 @@ struct Servo::Impl {
 
   /// QP: position as an RC pulse; outside 500..2500 → the negative end point.
   std::int32_t pulse_of_position() const {
-    const double ar = std::max(1, session.angular_range_ddeg);
+    const double ar = std::max(1, session[param::kAngularRange]);
     const double pulse = kPulseCentre_us + to_user_ddeg(pos_deg()) * kPulseSpan_us / ar;
     if (!std::isfinite(pulse)) return -kPulseMax_us;
     if (pulse < kPulseMin_us - 0.5) return -kPulseMin_us;
@@ -463,12 +380,10 @@ struct Servo::Impl {
   void answer(const Frame& f, TimeUs now_us, const ReplyFn& reply) {
     const std::string_view letters = f.spec->reply.empty() ? f.spec->letters : f.spec->reply;
     const std::int32_t variant = f.value.value_or(0);
-    const bool eeprom_variant = variant == 1;
-    const std::uint8_t id = session.id;
+    const std::uint8_t id = session_id();
     const TimeUs ready = now_us + timing.reply_latency_us;
     auto send = [&](std::int32_t v) { reply(protocol::format_reply(id, letters, v), ready); };
     auto send_text = [&](std::string_view t) { reply(protocol::format_reply(id, letters, t), ready); };
-    auto pick = [&](std::int32_t session_v, const char* k) { send(eeprom_variant ? ee(k) : session_v); };
 
     switch (f.cmd()) {
       case Cmd::QStatus:
@@ -498,23 +413,19 @@ struct Servo::Impl {
         return;
       }
       case Cmd::QSpeedPulse: {
-        const double ar = std::max(1, session.angular_range_ddeg);
+        const double ar = std::max(1, session[param::kAngularRange]);
         send(round_i32(user_velocity_ddeg_s(vel_deg_s()) * kPulseSpan_us / ar));
         return;
       }
-      case Cmd::QOriginOffset: pick(session.origin_ddeg, key::kOrigin); return;
-      case Cmd::QAngularRange: pick(session.angular_range_ddeg, key::kAngularRange); return;
       case Cmd::QMaxSpeedDeg:
       case Cmd::QMaxSpeedRpm: {
-        double ddeg_s = session.max_speed_ddeg_s;
-        if (variant == 1) ddeg_s = ee(key::kMaxSpeed);
+        double ddeg_s = session[param::kMaxSpeed];
+        if (variant == 1) ddeg_s = ee(param::kMaxSpeed);
         else if (variant == 2) ddeg_s = user_velocity_ddeg_s(vel_deg_s());
         else if (variant == 3) ddeg_s = travel_speed_deg_s(now_us) * 10.0;
         send(f.cmd() == Cmd::QMaxSpeedDeg ? round_i32(ddeg_s) : round_i32(ddeg_s / 10.0 / kDegSPerRpm));
         return;
       }
-      case Cmd::QLed: pick(session.led, key::kLed); return;
-      case Cmd::QGyre: pick(session.gyre, key::kGyre); return;
       case Cmd::QId:
         if (f.value) {  // QID<n>: delayed reply so a broadcast scan does not collide
           const TimeUs delay = kQidBaseDelay_us + static_cast<TimeUs>(id) * std::max<std::int32_t>(0, *f.value);
@@ -523,9 +434,9 @@ struct Servo::Impl {
           send(id);
         }
         return;
-      case Cmd::QBaud: send(ee(key::kBaud)); return;  // reports a CB value before the RESET
+      case Cmd::QBaud: send(ee(param::kBaud)); return;  // reports a CB value before the RESET
       case Cmd::QFirstPos:
-        if (auto it = eeprom.find(key::kFirstPosition); it != eeprom.end()) send(it->second);
+        if (auto it = eeprom.find(key_of(param::kFirstPosition)); it != eeprom.end()) send(it->second);
         else send_text("DIS");
         return;
       case Cmd::QModel: send_text(identity.model); return;
@@ -536,16 +447,7 @@ struct Servo::Impl {
       case Cmd::QVoltage: send(round_i32(sensors.bus_voltage_v * 1000.0)); return;
       case Cmd::QTemperature: send(round_i32(sensors.case_temp_c * 10.0)); return;
       case Cmd::QCurrent: send(round_i32(std::fabs(sensors.supply_current_a) * 1000.0)); return;
-      case Cmd::QAngularStiffness: pick(session.angular_stiffness, key::kAngularStiffness); return;
-      case Cmd::QHoldingStiffness: pick(session.holding_stiffness, key::kHoldingStiffness); return;
-      case Cmd::QAcceleration: pick(session.acceleration, key::kAcceleration); return;
-      case Cmd::QDeceleration: pick(session.deceleration, key::kDeceleration); return;
-      case Cmd::QMotionControl: pick(session.motion_control, key::kMotionControl); return;
-      case Cmd::QBlink: pick(session.blink, key::kBlink); return;
-      case Cmd::QFilterPositionCount: pick(session.filter_position_count, key::kFilterPositionCount); return;
-      case Cmd::QMaxMotorDuty: pick(session.max_motor_duty, key::kMaxMotorDuty); return;
       case Cmd::QVT: send(spec.protection.voltage_min_mv); return;  // assumption: the low-voltage threshold
-      case Cmd::QIPE: pick(session.ipe, key::kIpe); return;
       default:
         return;
     }
@@ -561,7 +463,7 @@ struct Servo::Impl {
     }
     if (pulse) {
       if (auto s = f.modifier(Mod::S); s && *s > 0) {
-        o.max_speed_deg_s = *s * static_cast<double>(session.angular_range_ddeg) / 10.0 / kPulseSpan_us;
+        o.max_speed_deg_s = *s * static_cast<double>(session[param::kAngularRange]) / 10.0 / kPulseSpan_us;
         o.force_profile = true;
       }
     } else if (auto sd = f.modifier(Mod::SD); sd && *sd > 0) {
@@ -603,7 +505,7 @@ struct Servo::Impl {
       case Cmd::MovePulse:
         if (motor_ok && have) {
           const std::int32_t pulse = std::clamp(v, kPulseMin_us, kPulseMax_us);
-          const double user = static_cast<double>(pulse - kPulseCentre_us) * session.angular_range_ddeg / kPulseSpan_us;
+          const double user = static_cast<double>(pulse - kPulseCentre_us) * session[param::kAngularRange] / kPulseSpan_us;
           pulse_move = true;
           move_to(now_us, from_user_ddeg(user), move_options(f, true));
         }
@@ -614,22 +516,9 @@ struct Servo::Impl {
       case Cmd::WheelRpm:
         if (motor_ok && have) wheel(now_us, static_cast<double>(v) * kDegSPerRpm * 10.0, move_options(f, false));
         return;
-      // Values arrive within their command table row's range (the parser applies the row's
-      // rule: out of range is dropped or clamped); only what a range cannot say is checked here.
-      case Cmd::OriginOffset: if (have) session.origin_ddeg = v; return;
-      case Cmd::AngularRange: if (have) session.angular_range_ddeg = v; return;
-      case Cmd::MaxSpeedDeg: if (have) session.max_speed_ddeg_s = v; return;
-      case Cmd::MaxSpeedRpm: if (have) session.max_speed_ddeg_s = round_i32(v * kDegSPerRpm * 10.0); return;
-      case Cmd::Led: if (have) session.led = v; return;
-      case Cmd::Gyre: if (have && v != 0) session.gyre = v; return;  // -1..1, and 0 is no direction
-      case Cmd::AngularStiffness: if (have) session.angular_stiffness = v; return;
-      case Cmd::HoldingStiffness: if (have) session.holding_stiffness = v; return;
-      case Cmd::Acceleration: if (have) session.acceleration = v; return;
-      case Cmd::Deceleration: if (have) session.deceleration = v; return;
-      case Cmd::MotionControl: if (have) session.motion_control = v; return;
-      case Cmd::FilterPositionCount: if (have) session.filter_position_count = v; return;
-      case Cmd::MaxMotorDuty: if (have) session.max_motor_duty = v; return;
-      case Cmd::IPE: if (have) session.ipe = v; return;
+      case Cmd::MaxSpeedRpm:
+        if (have) session[param::kMaxSpeed] = round_i32(v * kDegSPerRpm * 10.0);
+        return;
       case Cmd::Reset:
         begin_boot(now_us);
         return;
@@ -648,52 +537,50 @@ struct Servo::Impl {
 
   // --------------------------------------------------------- configuration
 
+  /// The hand-written configuration commands (the plain ones are parameter rows).
   void configure(const Frame& f) {
     const bool have = f.value.has_value();
     const std::int32_t v = f.value.value_or(0);
-    const bool also_session = f.spec->changes_session;
-    auto store_both = [&](const char* k, std::int32_t value, std::int32_t& session_field) {
-      write_eeprom(k, value);
-      if (also_session) session_field = value;
-    };
-    // As in act(): the command table's rule has put `v` in its row's range.
     switch (f.cmd()) {
-      case Cmd::COriginOffset: if (have) store_both(key::kOrigin, v, session.origin_ddeg); return;
-      case Cmd::CAngularRange: if (have) store_both(key::kAngularRange, v, session.angular_range_ddeg); return;
-      case Cmd::CMaxSpeedDeg: if (have) store_both(key::kMaxSpeed, v, session.max_speed_ddeg_s); return;
       case Cmd::CMaxSpeedRpm:
-        if (have) store_both(key::kMaxSpeed, round_i32(v * kDegSPerRpm * 10.0), session.max_speed_ddeg_s);
+        if (have) {
+          write_eeprom(param::kMaxSpeed, round_i32(v * kDegSPerRpm * 10.0));
+          session[param::kMaxSpeed] = ee(param::kMaxSpeed);
+        }
         return;
-      case Cmd::CLed: if (have) store_both(key::kLed, v, session.led); return;
-      case Cmd::CGyre: if (have && v != 0) store_both(key::kGyre, v, session.gyre); return;
-      case Cmd::CId: if (have) write_eeprom(key::kId, v); return;  // after RESET
-      case Cmd::CBaud: if (have && protocol::is_supported_baud(v)) write_eeprom(key::kBaud, v); return;  // exact rates; after RESET
       case Cmd::CFirstPos:
         if (have) {
-          write_eeprom(key::kFirstPosition, v);
+          write_eeprom(param::kFirstPosition, v);
         } else {
-          eeprom.erase(key::kFirstPosition);
+          eeprom.erase(key_of(param::kFirstPosition));
           store.save(identity.serial, eeprom);
         }
         return;
-      case Cmd::CRcMode: write_eeprom(key::kRcMode, (have && (v == 1 || v == 2)) ? v : 0); return;
-      case Cmd::CAngularStiffness:  // no value: the session's stiffness is stored (page: "#5CAS")
-        store_both(key::kAngularStiffness, have ? v : session.angular_stiffness, session.angular_stiffness);
-        return;
-      case Cmd::CHoldingStiffness: if (have) store_both(key::kHoldingStiffness, v, session.holding_stiffness); return;
-      case Cmd::CAcceleration: if (have) store_both(key::kAcceleration, v, session.acceleration); return;
-      case Cmd::CDeceleration: if (have) store_both(key::kDeceleration, v, session.deceleration); return;
-      case Cmd::CMotionControl: if (have) store_both(key::kMotionControl, v, session.motion_control); return;
-      case Cmd::CBlink: if (have) store_both(key::kBlink, v, session.blink); return;
-      case Cmd::CFilterPositionCount:
-        if (have) store_both(key::kFilterPositionCount, v, session.filter_position_count);
-        return;
-      case Cmd::CMaxMotorDuty: if (have) store_both(key::kMaxMotorDuty, v, session.max_motor_duty); return;
-      case Cmd::CIPE: if (have) store_both(key::kIpe, v, session.ipe); return;
+      case Cmd::CRcMode: write_eeprom(param::kRcMode, (have && (v == 1 || v == 2)) ? v : 0); return;
       default:
         return;
     }
   }
+
+  /// Set (action), store (config) or read (query) one parameter row: the value
+  /// is already within the row's range (the parser applied its rule).
+  void parameter_command(const Frame& f, TimeUs now_us, const ReplyFn& reply) {
+    const auto row = static_cast<std::size_t>(f.spec->param);
+    const protocol::ParamSpec& p = protocol::kParams[row];
+    if (f.spec->kind == Kind::Query) {
+      const bool stored = f.value.value_or(0) == 1 || !p.session;
+      reply(protocol::format_reply(session_id(), f.spec->reply, stored ? ee(row) : session[row]),
+            now_us + timing.reply_latency_us);
+      return;
+    }
+    std::optional<std::int32_t> v = f.value;
+    if (!v && f.spec->kind == Kind::Config && p.config_value == protocol::ValueUse::Optional) v = session[row];
+    if (!v || !protocol::param_value_ok(p, *v)) return;
+    if (f.spec->kind == Kind::Config) write_eeprom(row, *v);
+    if (f.spec->kind == Kind::Action || f.spec->changes_session) session[row] = *v;
+  }
+
+  std::uint8_t session_id() const { return static_cast<std::uint8_t>(session[param::kId]); }
 
   // ---------------------------------------------------------------- frames
 
@@ -704,7 +591,7 @@ struct Servo::Impl {
       const Pending p = pending;
       pending = Pending::None;
       if (p == Pending::Default) {
-        eeprom = factory_image();
+        eeprom = factory_image(factory());
         store.save(identity.serial, eeprom);
         begin_boot(now_us);
       } else if (p == Pending::Update) {
@@ -716,6 +603,10 @@ struct Servo::Impl {
       return;
     }
     pending = Pending::None;  // any other command cancels a pending DEFAULT/UPDATE
+    if (f.cmd() == Cmd::Parameter) {
+      parameter_command(f, now_us, reply);
+      return;
+    }
     switch (f.spec->kind) {
       case Kind::Query: answer(f, now_us, reply); return;
       case Kind::Action: act(f, now_us); return;
@@ -757,9 +648,9 @@ struct Servo::Impl {
     }
 
     ControlInput in;
-    in.angular_stiffness = session.angular_stiffness;
-    in.holding_stiffness = session.holding_stiffness;
-    in.max_motor_duty = session.max_motor_duty;
+    in.angular_stiffness = session[param::kAngularStiffness];
+    in.holding_stiffness = session[param::kHoldingStiffness];
+    in.max_motor_duty = session[param::kMaxMotorDuty];
     double p_ref = 0.0, v_ref = 0.0;
     reference(now_us, p_ref, v_ref);
     const double to_rad = kRadPerDeg;
@@ -824,7 +715,7 @@ struct Servo::Impl {
     }
     if (off_track_since_us == kNever) off_track_since_us = now_us;
     if (now_us - off_track_since_us >= kStatusThresholds.stuck_time_us) {
-      const double cap = std::clamp(spec.motor.duty_limit, 0.0, 1.0) * std::clamp(session.max_motor_duty, 0, 1023) / 1023.0;
+      const double cap = std::clamp(spec.motor.duty_limit, 0.0, 1.0) * std::clamp(session[param::kMaxMotorDuty], 0, 1023) / 1023.0;
       // Blocked: at full duty and not moving (stalled). Stuck: off track otherwise
       // (e.g. moving, but slower than the profile asks).
       const bool full_duty = cap > 0.0 && std::fabs(sensors.duty_applied) >= kStatusThresholds.blocked_duty_fraction * cap;
@@ -835,30 +726,9 @@ struct Servo::Impl {
 
   // -------------------------------------------------------------- snapshot
 
-  std::map<std::string, std::int32_t> session_map() const {
-    return {
-        {key::kId, session.id},
-        {key::kBaud, static_cast<std::int32_t>(session.baud)},
-        {key::kOrigin, session.origin_ddeg},
-        {key::kAngularRange, session.angular_range_ddeg},
-        {key::kMaxSpeed, session.max_speed_ddeg_s},
-        {key::kLed, session.led},
-        {key::kGyre, session.gyre},
-        {key::kAngularStiffness, session.angular_stiffness},
-        {key::kHoldingStiffness, session.holding_stiffness},
-        {key::kAcceleration, session.acceleration},
-        {key::kDeceleration, session.deceleration},
-        {key::kMotionControl, session.motion_control},
-        {key::kBlink, session.blink},
-        {key::kFilterPositionCount, session.filter_position_count},
-        {key::kMaxMotorDuty, session.max_motor_duty},
-        {key::kIpe, session.ipe},
-    };
-  }
-
   ServoSnapshot snapshot() const {
     ServoSnapshot s;
-    s.id = session.id;
+    s.id = session_id();
     s.model = identity.model;
     s.serial = identity.serial;
     s.powered = state != PowerState::Off;
@@ -872,9 +742,9 @@ struct Servo::Impl {
     s.current_ma = round_i32(std::fabs(sensors.supply_current_a) * 1000.0);
     s.voltage_mv = round_i32(sensors.bus_voltage_v * 1000.0);
     s.temperature_dc = round_i32(sensors.case_temp_c * 10.0);
-    s.led = session.led;
+    s.led = session[param::kLed];
     s.led_blinking = led_blinking(last_now_us);
-    s.session = session_map();
+    s.session = session_map(session);
     s.eeprom = std::map<std::string, std::int32_t>(eeprom.begin(), eeprom.end());
     return s;
   }
@@ -909,7 +779,7 @@ PowerState Servo::power_state() const { return impl_->state; }
 
 bool Servo::addressed_by(std::uint8_t frame_id) const {
   const Impl& m = *impl_;
-  return frame_id == m.session.id || frame_id == protocol::kBroadcastId || (m.alias && *m.alias == frame_id);
+  return frame_id == m.session_id() || frame_id == protocol::kBroadcastId || (m.alias && *m.alias == frame_id);
 }
 
 void Servo::on_frame(const protocol::Frame& frame, TimeUs now_us, const ReplyFn& reply) {
@@ -931,8 +801,8 @@ physics::DriveCommand Servo::control(const physics::JointReading& sensors, TimeU
   return impl_->control(sensors, now_us, period_s);
 }
 
-std::uint8_t Servo::session_id() const { return impl_->session.id; }
-std::uint32_t Servo::session_baud() const { return impl_->session.baud; }
+std::uint8_t Servo::session_id() const { return impl_->session_id(); }
+std::uint32_t Servo::session_baud() const { return static_cast<std::uint32_t>(impl_->session[param::kBaud]); }
 const ServoIdentity& Servo::identity() const { return impl_->identity; }
 
 void Servo::set_alias_id(std::optional<std::uint8_t> alias) { impl_->alias = alias; }
@@ -941,7 +811,7 @@ void Servo::set_encoder_offset_ddeg(std::int32_t offset_ddeg) { impl_->encoder_o
 ServoSnapshot Servo::snapshot() const { return impl_->snapshot(); }
 
 void Servo::set_stored_rc_mode(std::int32_t rc_mode) {
-  impl_->write_eeprom(key::kRcMode, (rc_mode == 1 || rc_mode == 2) ? rc_mode : 0);
+  impl_->write_eeprom(param::kRcMode, (rc_mode == 1 || rc_mode == 2) ? rc_mode : 0);
 }
 
 const EepromImage& Servo::eeprom() const { return impl_->eeprom; }

@@ -79,13 +79,13 @@ TEST(CommandTable, LookupRules) {
   EXPECT_EQ(find_command("qd"), nullptr);  // the table is upper case; the parser upper-cases
   EXPECT_EQ(longest_prefix_command("QDTX")->cmd, Cmd::QTarget);
   EXPECT_EQ(longest_prefix_command("QDX")->cmd, Cmd::QPosDeg);
-  EXPECT_EQ(longest_prefix_command("EMTRUE")->cmd, Cmd::MotionControl);
+  EXPECT_EQ(longest_prefix_command("EMTRUE")->letters, "EM");
   EXPECT_EQ(longest_prefix_command("XYZ"), nullptr);
   EXPECT_EQ(find_command("RS")->cmd, Cmd::Reset);
   EXPECT_EQ(spec_of(Cmd::Reset).letters, "RESET");
   EXPECT_EQ(spec_of(Cmd::MoveDeg).letters, "D");
-  EXPECT_FALSE(has_row(Cmd::CIPE));
-  EXPECT_TRUE(has_row(Cmd::QIPE));
+  EXPECT_EQ(find_command("CIPE"), nullptr);  // IPE has no config form
+  EXPECT_NE(find_command("QIPE"), nullptr);
   EXPECT_EQ(find_modifier("SD")->mod, Mod::SD);
   EXPECT_EQ(modifier_spec(Mod::CL).letters, "CL");
 }

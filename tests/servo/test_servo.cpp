@@ -16,7 +16,7 @@ namespace lss::servo::test {
 namespace {
 
 /// Factory max speed of a model, from the data table (never a number buried in a test).
-int factory_sd(const char* model = "LSS-ST1") { return model_spec(model).defaults.max_speed_ddeg_s; }
+int factory_sd(const char* model = "LSS-ST1") { return model_spec(model).factory[param::kMaxSpeed]; }
 std::string qsd(int ddeg_s) { return "*0QSD" + std::to_string(ddeg_s); }
 constexpr int kFromTableSd = -1000001;  // ConfigRow.factory: the table's SD (QSD) ...
 constexpr int kFromTableSr = -1000002;  // ... or SR (QSR)

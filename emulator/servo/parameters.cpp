@@ -1,0 +1,47 @@
+// The servo's walks over the parameter table (see parameters.hpp).
+#include "emulator/servo/parameters.hpp"
+
+#include <algorithm>
+
+namespace lss::servo {
+
+using protocol::DefaultFrom;
+using protocol::kParams;
+
+EepromImage factory_image(const FactoryValues& factory) {
+  EepromImage img;
+  for (std::size_t i = 0; i < kParams.size(); ++i)
+    if (kParams[i].from != DefaultFrom::None) img[key_of(i)] = factory[i];
+  return img;
+}
+
+EepromImage fix_up_eeprom(const EepromImage& stored, const FactoryValues& factory) {
+  EepromImage img = factory_image(factory);
+  for (const auto& [k, v] : stored) img[k] = v;
+  for (std::size_t i = 0; i < kParams.size(); ++i) {
+    const protocol::ParamSpec& p = kParams[i];
+    auto it = img.find(key_of(i));
+    if (it == img.end() || protocol::param_value_ok(p, it->second)) continue;
+    it->second = p.from == DefaultFrom::None ? std::clamp(it->second, p.min, p.max) : factory[i];
+  }
+  return img;
+}
+
+Session session_from_eeprom(const EepromImage& image) {
+  Session s;
+  for (std::size_t i = 0; i < kParams.size(); ++i) {
+    if (!kParams[i].session) continue;
+    auto it = image.find(key_of(i));
+    s[i] = it == image.end() ? 0 : it->second;
+  }
+  return s;
+}
+
+std::map<std::string, std::int32_t> session_map(const Session& session) {
+  std::map<std::string, std::int32_t> m;
+  for (std::size_t i = 0; i < kParams.size(); ++i)
+    if (kParams[i].session) m[key_of(i)] = session[i];
+  return m;
+}
+
+}  // namespace lss::servo
