@@ -10,7 +10,7 @@ add_library(lss_kinematic_plant STATIC kinematic_plant.cpp)
 target_include_directories(lss_kinematic_plant PUBLIC ${LSS_INCLUDE_ROOT})
 
 if(TARGET lss_servo AND TARGET lss_protocol)
-  add_library(lss_bus STATIC bus.cpp faults.cpp)
+  add_library(lss_bus STATIC bus.cpp fault_effects.cpp faults.cpp host_line.cpp power.cpp scheduler.cpp wire.cpp)
   target_include_directories(lss_bus PUBLIC ${LSS_INCLUDE_ROOT})
   target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant)
 endif()

@@ -1,4 +1,4 @@
-// Fault kinds' names and parameter validation (the bus applies them: bus.cpp).
+// Fault kinds' names and parameter validation (the bus applies them: fault_effects.cpp).
 #include "emulator/bus/faults.hpp"
 
 #include <array>

@@ -1,0 +1,224 @@
+// The inside of Bus (private to emulator/bus/): its state and the wire model's
+// helpers. The member functions live by concern in bus.cpp (construction and
+// the public API), host_line.cpp (host → servos: pacing, parsers, delivery),
+// wire.cpp (servos → host: transmissions, collisions, output), fault_effects.cpp
+// (applying faults), power.cpp (power and environment) and scheduler.cpp (the
+// event loop). Virtual time is kept in nanoseconds inside so byte times at high
+// bauds do not drift; the API speaks microseconds. Nothing here reads a clock.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/servo/servo.hpp"
+#include "protocol/parser.hpp"
+
+namespace lss::bus::detail {
+
+using Ns = std::int64_t;
+inline constexpr Ns kNeverNs = std::numeric_limits<Ns>::max();
+
+/// Bits on the wire per byte: start bit, 8 data bits, stop bit (8N1).
+inline constexpr std::int64_t kBitsPerByte = 10;
+inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
+
+/// Virtual microseconds to nanoseconds (kNever stays never).
+inline Ns to_ns(TimeUs us) {
+  if (us >= kNever / 1000) return kNeverNs;
+  return us * 1000;
+}
+
+/// Nanoseconds to virtual microseconds, rounded up.
+inline TimeUs to_us_ceil(Ns ns) {
+  if (ns == kNeverNs) return kNever;
+  if (ns <= 0) return ns / 1000;
+  return (ns + 999) / 1000;
+}
+
+/// Wire time of n bytes at baud (0 in Fast timing), rounded up to the ns.
+inline Ns wire_ns(std::size_t n, std::uint32_t baud, bool fast) {
+  if (fast || baud == 0) return 0;
+  const std::int64_t num = static_cast<std::int64_t>(n) * kBitsPerByte * kNsPerSecond;
+  return (num + baud - 1) / baud;
+}
+
+/// A seeded generator whose outputs are fully specified by the standard
+/// (mt19937_64's sequence is; std::uniform_* distributions are not).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : gen_(seed) {}
+  std::uint64_t next() { return gen_(); }
+  /// Uniform in [0, 1).
+  double uniform01() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+  /// Uniform in [0, n) for n > 0 (the tiny modulo bias is irrelevant here).
+  std::uint64_t below(std::uint64_t n) { return next() % n; }
+  /// True with probability p (p == 1 draws nothing, so steady faults keep the sequence).
+  bool chance(double p) {
+    if (p >= 1.0) return true;
+    if (p <= 0.0) return false;
+    return uniform01() < p;
+  }
+
+ private:
+  std::mt19937_64 gen_;
+};
+
+/// One transmission on the servo→host line: a reply or a noise byte.
+struct Tx {
+  std::uint64_t seq = 0;
+  int source = 0;          ///< slot index, or a negative number per noise fault
+  Ns start = 0;            ///< first bit on the wire
+  std::uint32_t baud = 0;
+  bool fast = false;
+  std::string bytes;
+  std::vector<bool> absorbed;  ///< merged into an overlapping byte of another transmitter
+  std::size_t next = 0;        ///< next byte to finish
+  bool corrupted_counted = false;
+  std::vector<std::uint64_t> collided_with;
+
+  Ns byte_start(std::size_t k) const { return start + wire_ns(k, baud, fast); }
+  Ns byte_end(std::size_t k) const { return start + wire_ns(k + 1, baud, fast); }
+  Ns next_end() const { return next < bytes.size() ? byte_end(next) : kNeverNs; }
+  Ns end() const { return byte_end(bytes.size() - 1); }
+};
+
+/// Two byte intervals share the wire: they overlap, or they start together
+/// (so zero-length bytes of Fast timing collide when simultaneous).
+inline bool overlaps(Ns s1, Ns e1, Ns s2, Ns e2) { return std::max(s1, s2) < std::min(e1, e2) || s1 == s2; }
+
+/// One host byte in flight, and when its stop bit ends.
+struct HostByte {
+  Ns at;
+  std::uint8_t byte;
+  std::uint32_t baud;
+};
+
+}  // namespace lss::bus::detail
+
+namespace lss::bus {
+
+struct Bus::Impl {
+  using Ns = detail::Ns;
+  using Tx = detail::Tx;
+  using HostByte = detail::HostByte;
+
+  struct Slot {
+    std::unique_ptr<servo::Servo> servo;
+    servo::ReplyFn reply_fn;
+    bool powered = false;
+    Ns tx_free = 0;              ///< when this servo's own transmitter is free
+    TimeUs last_tick_us = -1;    ///< guards against a deadline that does not move
+    double direct_torque_mnm = 0.0;
+  };
+  struct FaultRec {
+    ActiveFault active;
+    std::vector<std::size_t> slots;  ///< resolved targets
+    std::uint64_t number = 0;        ///< the n of "fn"
+    Ns next_noise = detail::kNeverNs;
+  };
+
+  BusConfig config;
+  std::unique_ptr<physics::Plant> plant;
+  servo::EepromStore& store;
+  BusCounters counters;
+  Environment env;
+  detail::Rng rng;
+  std::vector<Slot> slots;
+  std::vector<BusObserver*> observers;
+  OutputSink sink;
+
+  Ns now = 0;
+  // host → servos
+  std::deque<HostByte> host_rx;
+  Ns host_line_free = 0;
+  std::uint32_t host_baud;
+  std::map<std::uint32_t, protocol::Parser> parsers;
+  // Group lines (`#0QD#5QD#10QD\r`): replies to a later frame of the same
+  // line start after the replies to the earlier frames (see deliver()).
+  bool line_open = false;          ///< the last frame was ended by '#', not a line end
+  Ns line_earlier_frames_end = 0;  ///< end of the replies to earlier frames of this line
+  Ns line_this_frame_end = 0;      ///< end of the replies to the frame being delivered
+  bool delivering = false;
+  // servos → host
+  std::vector<Tx> line;
+  std::uint64_t next_tx_seq = 1;
+  std::vector<std::uint8_t> out_run;
+  TimeUs out_run_us = 0;
+  // physics
+  Ns next_physics = 0;
+  // faults
+  std::vector<FaultRec> faults;
+  std::uint64_t next_fault_number = 1;
+
+  // ---- bus.cpp: construction ----
+  Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromStore& s, TimeUs now_us);
+  /// Throws std::invalid_argument naming the field of a bad configuration.
+  void validate();
+
+  bool fast() const { return config.timing == Timing::Fast; }
+  TimeUs now_us() const { return detail::to_us_ceil(now); }
+  bool any_powered() const {
+    for (const Slot& s : slots)
+      if (s.powered) return true;
+    return false;
+  }
+
+  // ---- power.cpp ----
+  void set_power(std::size_t i, bool on);
+
+  // ---- host_line.cpp: host → servos ----
+  /// Queues host bytes behind those in flight, one byte time each.
+  void host_write(std::span<const std::uint8_t> bytes, std::uint32_t baud);
+  /// A host byte's stop bit ends: feed the parsers, deliver a frame.
+  void arrive(const HostByte& hb);
+  /// A frame reaches every powered servo listening at `baud` (after faults).
+  void deliver(const protocol::Frame& frame, std::uint32_t baud);
+
+  // ---- wire.cpp: servos → host ----
+  /// A servo's reply, ready at ready_us: faults, then a transmission on the line.
+  void enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us);
+  /// Flips `n` distinct bits of `text` (all of them if it has fewer).
+  void flip_bits(std::string& text, std::int32_t n);
+  /// The byte `next` of line[idx] finishes now: resolve overlaps and emit it.
+  void finish_byte(std::size_t idx);
+  void note_collision(Tx& a, Tx& b, Ns at);
+  void emit(std::uint8_t byte, TimeUs at_us);
+  /// Hands the bytes finished at the same microsecond to observers and the sink.
+  void flush();
+
+  // ---- fault_effects.cpp ----
+  static bool targets(const FaultRec& f, std::size_t slot);
+  std::vector<std::size_t> slots_of_id(std::uint8_t id) const;
+  ActiveFault add_fault(const FaultSpec& spec);
+  bool remove_fault(std::string_view id);
+  /// Recomputes the steady effects (physics and encoder) of every fault on these slots.
+  void reapply(const std::vector<std::size_t>& affected);
+  void emit_noise(FaultRec& f);
+
+  // ---- scheduler.cpp ----
+  enum class Ev { None, Expiry, HostByte, Tick, Physics, Noise, TxByte };
+  struct Next {
+    Ns at = detail::kNeverNs;
+    Ev ev = Ev::None;
+    std::size_t index = 0;
+  };
+  /// Keeps the earliest of n and (at, ev, index); ties go to the earlier Ev, then the lower index.
+  static void consider(Next& n, Ns at, Ev ev, std::size_t index);
+  Ns servo_deadline(std::size_t i) const;
+  Next next_event() const;
+  void run_physics();
+  void advance_to(TimeUs now_us_target);
+  TimeUs next_event_us() const;
+};
+
+}  // namespace lss::bus

@@ -1,0 +1,84 @@
+// The host → servos line: host bytes paced at their baud, one parser per baud
+// servos listen at, group-line bookkeeping, and delivering frames to servos
+// (through the silent and duplicate_id faults).
+#include "emulator/bus/bus_impl.hpp"
+
+#include "protocol/frame.hpp"
+
+namespace lss::bus {
+
+using namespace detail;
+
+void Bus::Impl::host_write(std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+  for (std::uint8_t b : bytes) {
+    if (baud == 0 || host_rx.size() >= kMaxHostBacklog) {
+      ++counters.host_bytes_overflowed;
+      continue;
+    }
+    const Ns start = std::max(now, host_line_free);
+    const Ns at = start + wire_ns(1, baud, fast());
+    host_line_free = at;
+    host_rx.push_back({at, b, baud});
+  }
+}
+
+void Bus::Impl::arrive(const HostByte& hb) {
+  ++counters.bytes_in;
+  host_baud = hb.baud;
+  for (auto* o : observers) o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), to_us_ceil(hb.at));
+  // Servos listening at another baud sample garbage: their parsers lose sync.
+  for (auto& [baud, parser] : parsers)
+    if (baud != hb.baud) parser.reset();
+  auto& parser = parsers[hb.baud];
+  const auto garbage_before = parser.stats().garbage_bytes;
+  auto frame = parser.push(hb.byte);
+  counters.garbage_bytes += parser.stats().garbage_bytes - garbage_before;
+  const bool line_end = hb.byte == '\r' || hb.byte == '\n';
+  if (frame) {
+    if (line_open) {
+      line_earlier_frames_end = std::max(line_earlier_frames_end, line_this_frame_end);
+    } else {
+      line_earlier_frames_end = 0;
+    }
+    line_this_frame_end = 0;
+    deliver(*frame, hb.baud);
+    line_open = !line_end;
+  } else if (line_end) {
+    line_open = false;
+  }
+}
+
+void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
+  ++counters.frames_in;
+  const TimeUs t = now_us();
+  for (auto* o : observers) o->on_frame(frame, baud, t);
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    Slot& s = slots[i];
+    if (!s.powered) continue;
+    if (s.servo->session_baud() != baud) {
+      if (s.servo->addressed_by(frame.id)) ++counters.frames_unheard;
+      continue;
+    }
+    bool deaf = false;
+    std::optional<std::uint8_t> alias;
+    bool has_duplicate = false;
+    for (auto& f : faults) {
+      if (!targets(f, i)) continue;
+      if (f.active.spec.kind == FaultKind::Silent && !deaf && rng.chance(f.active.spec.probability)) deaf = true;
+      if (f.active.spec.kind == FaultKind::DuplicateId && !has_duplicate) {
+        has_duplicate = true;
+        if (rng.chance(f.active.spec.probability)) alias = f.active.spec.as_id;
+      }
+    }
+    if (has_duplicate) s.servo->set_alias_id(alias);
+    if (deaf) {
+      if (s.servo->addressed_by(frame.id)) ++counters.frames_unheard;
+      continue;
+    }
+    delivering = true;
+    s.servo->on_frame(frame, t, s.reply_fn);
+    delivering = false;
+  }
+}
+
+}  // namespace lss::bus

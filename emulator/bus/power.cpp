@@ -1,0 +1,78 @@
+// Powering servos off and on, and the environment shared by the bus (supply,
+// ambient temperature, a steady external torque).
+#include "emulator/bus/bus_impl.hpp"
+
+#include <stdexcept>
+
+namespace lss::bus {
+
+using namespace detail;
+
+void Bus::Impl::set_power(std::size_t i, bool on) {
+  Slot& s = slots[i];
+  if (on) {
+    if (!any_powered()) {
+      const Ns period = to_ns(plant->period_us());
+      next_physics = ((now + period - 1) / period) * period;
+    }
+    s.powered = true;
+    plant->set_powered(i, true);
+    s.servo->power_on(now_us());
+  } else {
+    s.powered = false;
+    s.servo->power_off(now_us());
+    plant->set_powered(i, false);
+    // A reply being sent is cut where it is; queued ones never start.
+    std::erase_if(line, [&](const Tx& tx) { return tx.source == static_cast<int>(i); });
+    s.tx_free = 0;
+  }
+}
+
+void Bus::power(std::size_t slot, PowerAction action, TimeUs now_us) {
+  if (slot >= impl_->slots.size()) throw std::out_of_range("power: no slot " + std::to_string(slot));
+  advance_to(now_us);
+  switch (action) {
+    case PowerAction::Off:
+      if (impl_->slots[slot].powered) impl_->set_power(slot, false);
+      break;
+    case PowerAction::On:
+      if (!impl_->slots[slot].powered) impl_->set_power(slot, true);
+      break;
+    case PowerAction::Cycle:
+      if (impl_->slots[slot].powered) impl_->set_power(slot, false);
+      impl_->set_power(slot, true);
+      break;
+  }
+}
+
+std::size_t Bus::power_id(std::uint8_t id, PowerAction action, TimeUs now_us) {
+  advance_to(now_us);
+  const auto slots = impl_->slots_of_id(id);
+  for (std::size_t slot : slots) power(slot, action, now_us);
+  return slots.size();
+}
+
+bool Bus::powered(std::size_t slot) const { return impl_->slots.at(slot).powered; }
+
+void Bus::set_supply_mv(std::int32_t supply_mv, TimeUs now_us) {
+  advance_to(now_us);
+  impl_->env.supply_mv = supply_mv;
+  impl_->plant->set_supply_mv(supply_mv);
+}
+
+void Bus::set_ambient_dc(std::int32_t ambient_dc, TimeUs now_us) {
+  advance_to(now_us);
+  impl_->env.ambient_dc = ambient_dc;
+  impl_->plant->set_ambient_dc(ambient_dc);
+}
+
+const Environment& Bus::environment() const { return impl_->env; }
+
+void Bus::set_external_torque_mnm(std::size_t slot, double torque_mnm, TimeUs now_us) {
+  if (slot >= impl_->slots.size()) throw std::out_of_range("external torque: no slot " + std::to_string(slot));
+  advance_to(now_us);
+  impl_->slots[slot].direct_torque_mnm = torque_mnm;
+  impl_->reapply({slot});
+}
+
+}  // namespace lss::bus

@@ -1,0 +1,86 @@
+// The event loop of a bus: the next deadline among fault expiry, host bytes,
+// servo timers, physics periods, noise and reply bytes, run in time order.
+#include "emulator/bus/bus_impl.hpp"
+
+namespace lss::bus {
+
+using namespace detail;
+
+void Bus::Impl::consider(Next& n, Ns at, Ev ev, std::size_t index) {
+  // Ties go to the earlier category (Ev order), then the lower index.
+  if (at < n.at || (at == n.at && ev < n.ev)) n = {at, ev, index};
+}
+
+Ns Bus::Impl::servo_deadline(std::size_t i) const {
+  const TimeUs d = slots[i].servo->next_deadline_us();
+  if (d == kNever) return kNeverNs;
+  return to_ns(std::max(d, slots[i].last_tick_us + 1));
+}
+
+Bus::Impl::Next Bus::Impl::next_event() const {
+  Next n;
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    if (faults[i].active.expires_us) consider(n, to_ns(*faults[i].active.expires_us), Ev::Expiry, i);
+    if (faults[i].next_noise != kNeverNs) consider(n, faults[i].next_noise, Ev::Noise, i);
+  }
+  if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
+  for (std::size_t i = 0; i < slots.size(); ++i) consider(n, servo_deadline(i), Ev::Tick, i);
+  if (any_powered()) consider(n, next_physics, Ev::Physics, 0);
+  for (std::size_t i = 0; i < line.size(); ++i) consider(n, line[i].next_end(), Ev::TxByte, i);
+  return n;
+}
+
+void Bus::Impl::run_physics() {
+  const TimeUs t = now_us();
+  const double period_s = static_cast<double>(plant->period_us()) * 1e-6;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (!slots[i].powered) continue;
+    plant->command(i, slots[i].servo->control(plant->reading(i), t, period_s));
+  }
+  plant->step();
+  next_physics += to_ns(plant->period_us());
+}
+
+void Bus::Impl::advance_to(TimeUs now_us_target) {
+  const Ns target = to_ns(now_us_target);
+  for (;;) {
+    const Next n = next_event();
+    if (n.ev == Ev::None || n.at > target) break;
+    now = std::max(now, n.at);
+    switch (n.ev) {
+      case Ev::Expiry:
+        remove_fault(std::string(faults[n.index].active.id));
+        break;
+      case Ev::HostByte: {
+        const HostByte hb = host_rx.front();
+        host_rx.pop_front();
+        arrive(hb);
+        break;
+      }
+      case Ev::Tick:
+        slots[n.index].last_tick_us = now_us();
+        slots[n.index].servo->tick(now_us());
+        break;
+      case Ev::Physics:
+        run_physics();
+        break;
+      case Ev::Noise:
+        emit_noise(faults[n.index]);
+        break;
+      case Ev::TxByte:
+        finish_byte(n.index);
+        break;
+      case Ev::None:
+        break;
+    }
+  }
+  now = std::max(now, target);
+  flush();
+}
+
+TimeUs Bus::Impl::next_event_us() const {
+  const Next n = next_event();
+  return n.ev == Ev::None ? kNever : to_us_ceil(n.at);
+}
+
+}  // namespace lss::bus

@@ -1,0 +1,138 @@
+// The servos → host line: replies become transmissions (after reply faults),
+// overlapping transmissions collide byte by byte, finished bytes go to the
+// observers and the output sink.
+#include "emulator/bus/bus_impl.hpp"
+
+#include "protocol/reply.hpp"
+
+namespace lss::bus {
+
+using namespace detail;
+
+void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us) {
+  Slot& s = slots[i];
+  if (!s.powered || reply.size == 0) return;
+  std::string text(reply.view());
+  Ns ready = std::max(now, to_ns(ready_us));
+  for (auto& f : faults) {
+    if (!targets(f, i)) continue;
+    const auto& spec = f.active.spec;
+    switch (spec.kind) {
+      case FaultKind::DropReply:
+        if (rng.chance(spec.probability)) {
+          ++counters.replies_dropped;
+          return;
+        }
+        break;
+      case FaultKind::DelayReply:
+        if (rng.chance(spec.probability)) {
+          ready += static_cast<Ns>(spec.delay_ms) * 1'000'000;
+          ++counters.replies_delayed;
+        }
+        break;
+      case FaultKind::TruncateReply:
+        if (text.size() > 1 && rng.chance(spec.probability)) {
+          text.resize(1 + rng.below(text.size() - 1));
+          ++counters.replies_truncated;
+        }
+        break;
+      case FaultKind::CorruptReply:
+        if (rng.chance(spec.probability)) {
+          flip_bits(text, spec.bit_flips);
+          ++counters.replies_corrupted;
+        }
+        break;
+      default:
+        break;
+    }
+  }
+  Tx tx;
+  tx.seq = next_tx_seq++;
+  tx.source = static_cast<int>(i);
+  tx.start = std::max(ready, s.tx_free);
+  // A reply to a later frame of a group line waits for the replies to the
+  // earlier frames: each query of the line is answered in order, as
+  // firmware 370 promises. Servos answering the same frame still collide.
+  if (delivering) tx.start = std::max(tx.start, line_earlier_frames_end);
+  tx.baud = s.servo->session_baud();
+  tx.fast = fast();
+  tx.bytes = std::move(text);
+  tx.absorbed.assign(tx.bytes.size(), false);
+  tx.corrupted_counted = false;
+  s.tx_free = tx.start + wire_ns(tx.bytes.size(), tx.baud, tx.fast);
+  if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
+  ++counters.replies_out;
+  for (auto* o : observers) o->on_reply(i, reply.view(), to_us_ceil(tx.start));
+  line.push_back(std::move(tx));
+}
+
+void Bus::Impl::flip_bits(std::string& text, std::int32_t n) {
+  const std::size_t bits = text.size() * 8;
+  std::vector<std::size_t> chosen;
+  for (std::int32_t k = 0; k < n && chosen.size() < bits; ++k) {
+    std::size_t bit;
+    do bit = rng.below(bits);
+    while (std::find(chosen.begin(), chosen.end(), bit) != chosen.end());
+    chosen.push_back(bit);
+    text[bit / 8] = static_cast<char>(static_cast<std::uint8_t>(text[bit / 8]) ^ (1u << (bit % 8)));
+  }
+}
+
+void Bus::Impl::finish_byte(std::size_t idx) {
+  Tx& t = line[idx];
+  const std::size_t k = t.next++;
+  if (!t.absorbed[k]) {
+    std::uint8_t value = static_cast<std::uint8_t>(t.bytes[k]);
+    const Ns s = t.byte_start(k), e = t.byte_end(k);
+    for (Tx& u : line) {
+      if (u.seq == t.seq || u.source == t.source) continue;
+      for (std::size_t j = 0; j < u.bytes.size(); ++j) {
+        const Ns us = u.byte_start(j), ue = u.byte_end(j);
+        if (us > e) break;
+        if (!overlaps(s, e, us, ue)) continue;
+        // Collision rule: the receiver sees the wired-AND of both bytes
+        // (a driven 0 wins on an idle-high UART line), further garbled by a
+        // seeded non-zero mask for the framing errors overlapping start
+        // bits cause. The earlier-finishing byte carries the result; the
+        // other is absorbed into it.
+        const auto mask = static_cast<std::uint8_t>(1 + rng.below(255));
+        value = static_cast<std::uint8_t>((value & static_cast<std::uint8_t>(u.bytes[j])) ^ mask);
+        if (j >= u.next) u.absorbed[j] = true;
+        note_collision(t, u, e);
+      }
+    }
+    emit(value, to_us_ceil(e));
+  }
+  if (t.next >= t.bytes.size()) line.erase(line.begin() + static_cast<std::ptrdiff_t>(idx));
+}
+
+void Bus::Impl::note_collision(Tx& a, Tx& b, Ns at) {
+  if (std::find(a.collided_with.begin(), a.collided_with.end(), b.seq) != a.collided_with.end()) return;
+  a.collided_with.push_back(b.seq);
+  b.collided_with.push_back(a.seq);
+  ++counters.collisions;
+  for (Tx* x : {&a, &b}) {
+    if (x->source >= 0 && !x->corrupted_counted) {
+      x->corrupted_counted = true;
+      ++counters.replies_corrupted;
+    }
+  }
+  const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
+  for (auto* o : observers) o->on_collision(slot_of(a), slot_of(b), to_us_ceil(at));
+}
+
+void Bus::Impl::emit(std::uint8_t byte, TimeUs at_us) {
+  if (!out_run.empty() && at_us != out_run_us) flush();
+  out_run_us = at_us;
+  out_run.push_back(byte);
+  ++counters.bytes_out;
+}
+
+void Bus::Impl::flush() {
+  if (out_run.empty()) return;
+  for (auto* o : observers) o->on_bytes(Direction::ServosToHost, out_run, out_run_us);
+  if (sink) sink(out_run, out_run_us);
+  out_run.clear();
+}
+
+}  // namespace lss::bus
