@@ -3,6 +3,10 @@
 # hook below so both engineers can edit without touching each other's lines.
 add_library(lss_servo STATIC
   servo.cpp
+  servo_session.cpp
+  servo_motion.cpp
+  servo_status.cpp
+  servo_queries.cpp
   parameters.cpp
   motion_profile.cpp
   protection.cpp

@@ -1,5 +1,6 @@
 // EEPROM of one servo as the firmware sees it, and the storage it persists to.
-// The firmware (servo.cpp) decides the keys; a store only keeps them safe.
+// The parameter table (protocol/parameters.hpp) decides the keys; a store only
+// keeps them safe.
 #pragma once
 
 #include <cstdint>
@@ -19,7 +20,10 @@ class EepromStore {
   virtual ~EepromStore() = default;
   /// The stored image, or nullopt for a servo never written (factory fresh).
   virtual std::optional<EepromImage> load(std::uint32_t serial) = 0;
-  /// Persists the whole image (atomically, for file stores) before returning.
+  /// Hands over the whole image to persist. A file store writes it atomically
+  /// before returning; a write-behind store (emulator/daemon/write_behind_store)
+  /// only records it and writes it on its own thread (its flush() waits for
+  /// that), so a crash right after save() may lose the newest image.
   virtual void save(std::uint32_t serial, const EepromImage& image) = 0;
 };
 

@@ -83,7 +83,9 @@ class Servo {
   /// hears the host's baud). The servo ignores it unless listening and addressed.
   void on_frame(const protocol::Frame& frame, TimeUs now_us, const ReplyFn& reply);
 
-  /// Timers (end of boot, DEFAULT/UPDATE expiry ...). Cheap when nothing is due.
+  /// The one timer: the end of the boot silence (power-on, RESET, DEFAULT +
+  /// CONFIRM). A pending DEFAULT/UPDATE does not expire; the next command other
+  /// than CONFIRM cancels it. Cheap when nothing is due.
   void tick(TimeUs now_us);
   /// Next time tick() has something to do, or kNever.
   TimeUs next_deadline_us() const;
