@@ -120,6 +120,12 @@ void Servo::power_off(TimeUs now_us) {
   m.safe = SafeReason::None;
   m.go_limp();
   m.target_deg.reset();
+  // An unpowered servo measures nothing and draws nothing: its snapshot shows
+  // 0 mA, 0 mV, no motion, and the position and temperature it last read.
+  m.sensors.supply_current_a = m.sensors.motor_current_a = 0.0;
+  m.sensors.bus_voltage_v = 0.0;
+  m.sensors.velocity_rad_s = 0.0;
+  m.sensors.duty_applied = 0.0;
 }
 
 PowerState Servo::power_state() const { return impl_->state; }

@@ -215,6 +215,11 @@ physics::DriveCommand Servo::Impl::limp_command() const {
 
 physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, TimeUs now_us, double period_s) {
   last_now_us = now_us;
+  if (state == PowerState::Off) {  // no power, no sensing: the readings stay as power_off() left them
+    physics::DriveCommand off;
+    off.ref_position_rad = raw.position_rad;
+    return off;
+  }
   sensors = raw;
   have_sensors = true;
   if (state != PowerState::Serial) return limp_command();

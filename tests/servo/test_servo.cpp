@@ -48,6 +48,25 @@ TEST(ServoPower, OffIsDeafAndPowerOnRebuildsTheSession) {
   EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd()));
 }
 
+TEST(ServoPower, OffDrawsNothingAndShowsNoLiveReadings) {
+  Rig r;
+  r.boot();
+  r.send("#0D300");
+  r.settle();
+  const std::int32_t held = r.servo().snapshot().position_ddeg;
+  EXPECT_GT(r.servo().snapshot().current_ma, 0);
+  r.servo().power_off(r.now());
+  r.reading().position_rad += 20.0 * kRadPerDeg;  // turned by hand while off
+  r.run_for(10'000);
+  const ServoSnapshot s = r.servo().snapshot();
+  EXPECT_EQ(s.current_ma, 0);
+  EXPECT_EQ(s.voltage_mv, 0);
+  EXPECT_EQ(s.velocity_ddeg_s, 0);
+  EXPECT_EQ(s.position_ddeg, held) << "the last reading, not a live one";
+  EXPECT_EQ(s.status, 0);
+  EXPECT_FALSE(r.last_command().bridge_enabled);
+}
+
 TEST(ServoPower, ResetIsDeafForTheBootDelayAndRestoresTheSession) {
   Rig r;
   r.boot();
