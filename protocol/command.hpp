@@ -24,12 +24,13 @@ enum class Kind : std::uint8_t {
 enum class Cmd : std::uint8_t {
   // actions
   Limp, Halt,
-  MoveDeg, MoveRel, MovePulse, WheelDeg, WheelRpm, MaxSpeedRpm,
+  MoveDeg, MoveRel, MovePulse, WheelDeg, WheelRpm, RawDutyMove, MaxSpeedRpm,
   Reset, Default, Update, Confirm,
   // queries
   QStatus, QPosDeg, QTarget, QPosPulse, QWheelDeg, QWheelRpm, QSpeedPulse,
   QMaxSpeedDeg, QMaxSpeedRpm, QId, QBaud,
   QFirstPos, QModel, QSerial, QFirmware, QVoltage, QTemperature, QCurrent, QVT,
+  QMotorDuty, QModelCode, QCommandReply,
   // configuration
   CMaxSpeedRpm, CFirstPos, CRcMode,
   // set (action), store (config) or read (query) one parameter: CommandSpec::param

@@ -1,6 +1,7 @@
 // The servo firmware's control law (see controller.hpp and models/README.md
 // "Control law"): profile → duty with AS/AH-dependent gains, a wheel speed loop,
-// EM0 full speed, limp, the MMD cap and the current-limit window. No clock.
+// EM0 full speed, RDM open loop, the CHD holding deadband, limp, the MMD cap and
+// the current-limit window (CGM). No clock.
 #include "emulator/servo/controller.hpp"
 
 #include <algorithm>
@@ -55,7 +56,11 @@ physics::DriveCommand control_step(const ControlInput& in, const physics::JointR
       const double kd = gains.kd_per_rad_s * std::sqrt(factor);
       const double p_ref = in.moving ? in.ref_position_rad : in.target_position_rad;
       const double v_ref = in.moving ? in.ref_velocity_rad_s : 0.0;
-      const double error = p_ref - sensors.position_rad;
+      double error = p_ref - sensors.position_rad;
+      // CHD: while holding, no correction within the deadband; beyond it the
+      // correction starts from the deadband's edge (no step in duty).
+      const double band = in.moving ? 0.0 : std::max(in.holding_deadband_rad, 0.0);
+      error = std::fabs(error) <= band ? 0.0 : error - std::copysign(band, error);
       duty = kp * error + kd * (v_ref - omega) + ff_per_rad_s * v_ref;
       state.last_error = error;
       cmd.hold_reference = true;
@@ -85,6 +90,13 @@ physics::DriveCommand control_step(const ControlInput& in, const physics::JointR
       cmd.ref_velocity_rad_s = in.wheel_velocity_rad_s;
       break;
     }
+    case DriveMode::OpenLoop:
+      duty = in.open_loop_duty;
+      state.last_error = 0.0;
+      // The speed the motor model gives for this duty with no load (the kinematic plant follows it).
+      cmd.ref_velocity_rad_s = motor.ke_v_s_rad > 0.0 ? in.open_loop_duty * v_bus / motor.ke_v_s_rad : 0.0;
+      cmd.ref_position_rad = sensors.position_rad;
+      break;
     case DriveMode::Limp:
       break;
   }

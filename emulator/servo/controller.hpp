@@ -16,6 +16,7 @@ enum class DriveMode : std::uint8_t {
   Position,  ///< follow ref_position/ref_velocity (moving, AS gains) or hold target (AH gains)
   Wheel,     ///< speed loop on wheel_velocity_rad_s
   FullSpeed, ///< EM0: drive at full duty towards target, hold there
+  OpenLoop,  ///< RDM: a fixed duty, no feedback
 };
 
 struct ControlInput {
@@ -28,6 +29,8 @@ struct ControlInput {
   std::int32_t angular_stiffness = 0;  ///< AS, −10..10
   std::int32_t holding_stiffness = 4;  ///< AH, −10..10
   std::int32_t max_motor_duty = 1023;  ///< MMD, 0..1023 caps |duty|
+  double holding_deadband_rad = 0.0;   ///< CHD: holding, an error within this gets no correction
+  double open_loop_duty = 0.0;         ///< OpenLoop: the duty, −1..1 (factory direction)
   std::optional<double> current_limit_a;  ///< keep |I| at or below this (protection / CH / CL)
 };
 

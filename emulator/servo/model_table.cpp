@@ -10,7 +10,11 @@
 //  - ASSUMPTIONS (no public figure found; change here only): AH default 4, AS
 //    default 0, QF = 370 and QF1–3 = version, build, hardware revision (370, 0, 0),
 //    the I²t budget (A²·s above the table's continuous current) and the 20 ms
-//    voltage debounce.
+//    voltage debounce; QF3's dotted "370.1.4" (the form DESIGN.md's ruling
+//    shows); the 10 s current soft-limit time (SCSL/QCSL default).
+//  - QM codes: the official Python library's model enumeration (LSS_ModelHighTorque
+//    0, LSS_ModelStandard 1, LSS_ModelHighSpeed 2); that QM answers these is an
+//    assumption.
 #include "emulator/servo/model_table.hpp"
 
 #include <algorithm>
@@ -28,21 +32,25 @@ namespace {
 struct FirmwareRow {
   std::string_view model;
   std::int32_t firmware_version;
-  double i2t_budget_a2s;  // assumption
+  std::string_view firmware_dotted;     // QF3, assumption
+  std::int32_t model_code;              // QM
+  double i2t_budget_a2s;                // assumption
+  std::int32_t current_soft_limit_ms;   // SCSL default, assumption
 };
 constexpr FirmwareRow kFirmwareRows[] = {
-    {"LSS-ST1", 370, 6.0},
-    {"LSS-HS1", 370, 6.0},
-    {"LSS-HT1", 370, 8.0},
+    {"LSS-ST1", 370, "370.1.4", 1, 6.0, 10'000},
+    {"LSS-HS1", 370, "370.1.4", 2, 6.0, 10'000},
+    {"LSS-HT1", 370, "370.1.4", 0, 8.0, 10'000},
 };
 
 std::int32_t to_i32(double x) { return static_cast<std::int32_t>(std::lround(x)); }
 
 /// The factory value of each parameter row: the table's default, or for rows
 /// marked DefaultFrom::Model the model's figure below (one entry per such row).
-FactoryValues factory_values(const physics::ServoModel& m) {
+FactoryValues factory_values(const FirmwareRow& fw, const physics::ServoModel& m) {
   const std::pair<std::size_t, std::int32_t> from_model[] = {
       {param::kMaxSpeed, to_i32(m.default_max_speed_deg_s * 10.0)},
+      {param::kCurrentSoftLimit, fw.current_soft_limit_ms},
   };
   FactoryValues f{};
   for (std::size_t i = 0; i < protocol::kParamCount; ++i) {
@@ -63,9 +71,12 @@ ModelSpec make(const FirmwareRow& fw, const physics::ServoModel& m) {
   s.firmware_version = fw.firmware_version;
   s.firmware_detail[0] = fw.firmware_version;
   s.firmware_detail[1] = 0;
-  s.firmware_detail[2] = 0;
+  s.firmware_dotted = fw.firmware_dotted;
+  s.model_code = fw.model_code;
+  s.stall_current_a = m.ref_stall_current_12v_a;
   s.physical_max_speed_ddeg_s = to_i32(m.ref_no_load_speed_12v_rad_s * 180.0 / std::numbers::pi * 10.0);
-  s.factory = factory_values(m);
+  s.factory = factory_values(fw, m);
+  s.protection.soft_limit_time_us = fw.current_soft_limit_ms * 1000;
   s.protection.case_temp_limit_dc = to_i32(m.max_case_temp_c * 10.0);
   s.protection.voltage_min_mv = to_i32(m.min_voltage_v * 1000.0);
   s.protection.voltage_max_mv = to_i32(m.max_voltage_v * 1000.0);

@@ -26,13 +26,17 @@ struct ProtectionLimits {
   std::int32_t peak_current_time_us = 500'000;  ///< ... this long → reason 1
   double continuous_current_a = 1.5;         ///< I²t accumulates (I² − Ic²)·dt above this
   double i2t_budget_a2s = 6.0;               ///< accumulated excess over this → reason 1
+  std::int64_t soft_limit_time_us = 10'000'000;  ///< above continuous_current_a this long → reason 1 (SCSL default)
 };
 
 /// Everything per model.
 struct ModelSpec {
   std::string_view model;                    ///< "LSS-ST1", "LSS-HS1", "LSS-HT1"
   std::int32_t firmware_version = 370;       ///< QF
-  std::int32_t firmware_detail[3] = {370, 0, 0};  ///< QF1, QF2, QF3
+  std::int32_t firmware_detail[2] = {370, 0};  ///< QF1, QF2
+  std::string_view firmware_dotted = "370.1.4";  ///< QF3: three dotted integers
+  std::int32_t model_code = 1;               ///< QM
+  double stall_current_a = 3.9;              ///< at 12 V: CGM's 1000 per mille
   std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at 12 V: SD/WD are capped here
   FactoryValues factory{};                   ///< factory EEPROM value per parameter row (identity rows: 0)
   ProtectionLimits protection;

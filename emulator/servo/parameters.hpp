@@ -31,6 +31,12 @@ inline constexpr std::size_t kDeceleration = protocol::param_index("deceleration
 inline constexpr std::size_t kMotionControl = protocol::param_index("motion_control");
 inline constexpr std::size_t kBlink = protocol::param_index("blink");
 inline constexpr std::size_t kMaxMotorDuty = protocol::param_index("max_motor_duty");
+inline constexpr std::size_t kLimitsEnabled = protocol::param_index("limits_enabled");
+inline constexpr std::size_t kLimitPositive = protocol::param_index("limit_positive_ddeg");
+inline constexpr std::size_t kLimitNegative = protocol::param_index("limit_negative_ddeg");
+inline constexpr std::size_t kHoldingDeadband = protocol::param_index("holding_deadband_ddeg");
+inline constexpr std::size_t kTorqueMax = protocol::param_index("torque_max_permille");
+inline constexpr std::size_t kCurrentSoftLimit = protocol::param_index("current_soft_limit_ms");
 inline constexpr std::size_t kRcMode = protocol::param_index("rc_mode");
 inline constexpr std::size_t kFirstPosition = protocol::param_index("first_position_ddeg");
 }  // namespace param

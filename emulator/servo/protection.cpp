@@ -10,6 +10,7 @@ void Protection::reset() {
   i2t_a2s_ = 0.0;
   peak_time_s_ = 0.0;
   voltage_bad_s_ = 0.0;
+  above_continuous_s_ = 0.0;
 }
 
 SafeReason Protection::update(const physics::JointReading& s, double period_s) {
@@ -29,10 +30,12 @@ SafeReason Protection::update(const physics::JointReading& s, double period_s) {
   i2t_a2s_ = std::max(0.0, i2t_a2s_ + (i * i - ic * ic) * dt);
   const bool current_trip = peak_time_s_ * 1e6 >= limits_.peak_current_time_us && peak_time_s_ > 0.0;
   const bool i2t_trip = i2t_a2s_ > limits_.i2t_budget_a2s;
+  above_continuous_s_ = i > ic ? above_continuous_s_ + dt : 0.0;
+  const bool soft_trip = above_continuous_s_ > 0.0 && above_continuous_s_ * 1e6 >= static_cast<double>(limits_.soft_limit_time_us);
 
   if (hot) return SafeReason::Temperature;
   if (volt_trip) return SafeReason::Voltage;
-  if (current_trip || i2t_trip) return SafeReason::Current;
+  if (current_trip || i2t_trip || soft_trip) return SafeReason::Current;
   return SafeReason::None;
 }
 

@@ -1,5 +1,6 @@
 // Safe-mode detection from the sensors (Q1 reasons): case temperature, bus
-// voltage range, peak current held too long, and an I²t budget. Pure: fed one
+// voltage range, peak current held too long, an I²t budget, and the current
+// above the continuous limit longer than the soft-limit time (SCSL). Pure: fed one
 // physics period at a time; the Servo latches the result until RESET.
 #pragma once
 
@@ -25,6 +26,10 @@ class Protection {
   /// Forgets the accumulated history (power-on, RESET).
   void reset();
 
+  /// The current soft-limit time (SCSL): the current may stay above the
+  /// continuous limit this long before reason 1.
+  void set_soft_limit_time_us(std::int64_t us) { limits_.soft_limit_time_us = us; }
+
   double i2t_excess_a2s() const { return i2t_a2s_; }
 
  private:
@@ -32,6 +37,7 @@ class Protection {
   double i2t_a2s_ = 0.0;
   double peak_time_s_ = 0.0;
   double voltage_bad_s_ = 0.0;
+  double above_continuous_s_ = 0.0;
 };
 
 }  // namespace lss::servo

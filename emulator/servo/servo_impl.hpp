@@ -29,6 +29,7 @@ inline constexpr std::int32_t kPulseCentre_us = 1500;
 inline constexpr std::int32_t kPulseSpan_us = 2000;   // 500..2500 spans the angular range
 inline constexpr std::int32_t kPulseMin_us = 500;
 inline constexpr std::int32_t kPulseMax_us = 2500;
+inline constexpr double kNoRampAccelDegS2 = 1e6;    // AA0/AD0: no ramp; the motor limits it
 inline constexpr TimeUs kQidBaseDelay_us = 200;       // QID<n>: 200 µs + id × n µs (firmware 370)
 
 inline std::int32_t round_i32(double x) {
@@ -52,7 +53,7 @@ struct QueryReply {
 };
 
 /// What the motor is doing.
-enum class MotionMode : std::uint8_t { Limp, Position, FullSpeed, Wheel };
+enum class MotionMode : std::uint8_t { Limp, Position, FullSpeed, Wheel, RawDuty };
 /// A DEFAULT or UPDATE waiting for CONFIRM.
 enum class Pending : std::uint8_t { None, Default, Update };
 
@@ -88,6 +89,7 @@ struct Servo::Impl {
   std::optional<std::int32_t> halt_current_ma;  // CH of the running move
   std::optional<std::int32_t> limp_current_ma;  // CL of the running move
   bool pulse_move = false;               // last move was P (status 7 uses the angular range)
+  std::int32_t raw_duty = 0;             // RDM: signed tenths of a percent, user direction
 
   // Protection and status detection.
   Protection protection;
@@ -168,6 +170,20 @@ struct Servo::Impl {
 
   /// H: stop at once and hold where the joint is now (the reference while tracking it).
   void halt(TimeUs now_us);
+  /// RDM: open loop at this signed duty (tenths of a percent) until the next motion command.
+  void raw_duty_move(std::int32_t duty_permille);
+  /// AA/AD in °/s² (0: no ramp).
+  double accel_deg_s2(std::size_t row) const;
+  /// A user-frame target held inside [LN, LP] when the limits are enabled.
+  double limit_user_ddeg(double user_ddeg) const;
+  /// Limits enabled and the horn outside [LN, LP] (beyond the settle tolerance).
+  bool outside_limits() const;
+  /// Wheel/RDM stop at a limit they run into; a hold point outside the limits moves back in.
+  void enforce_limits(TimeUs now_us);
+  /// The control law's input for this period, and the reference it follows (session frame).
+  ControlInput control_input(TimeUs now_us, double& p_ref, double& v_ref) const;
+  /// Protection and the CH/CL modifiers, once per period.
+  void protect(TimeUs now_us, double period_s);
 
   void enter_safe_mode(SafeReason r);
 

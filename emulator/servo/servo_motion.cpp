@@ -59,6 +59,7 @@ void Servo::Impl::reference(TimeUs now_us, double& p_deg, double& v_deg_s) const
       return;
     }
     case MotionMode::FullSpeed:
+    case MotionMode::RawDuty:
     case MotionMode::Limp:
       break;
   }
@@ -92,8 +93,8 @@ void Servo::Impl::move_to(TimeUs now_us, double target_session_deg, const MoveOp
   lim.max_speed_deg_s = session_max_speed_deg_s();
   if (opt.max_speed_deg_s && *opt.max_speed_deg_s > 0)
     lim.max_speed_deg_s = std::min(physical_max_deg_s(), *opt.max_speed_deg_s);
-  lim.accel_deg_s2 = session[param::kAcceleration] * kAccelUnitDegS2;
-  lim.decel_deg_s2 = session[param::kDeceleration] * kAccelUnitDegS2;
+  lim.accel_deg_s2 = accel_deg_s2(param::kAcceleration);
+  lim.decel_deg_s2 = accel_deg_s2(param::kDeceleration);
   profile = MotionProfile::plan(p0, v0, target_session_deg, lim, opt.min_duration_s);
   profile_start_us = now_us;
   motion = MotionMode::Position;
@@ -108,8 +109,7 @@ void Servo::Impl::wheel(TimeUs now_us, double user_ddeg_s, const MoveOptions& op
   halt_current_ma = opt.ch_ma;
   limp_current_ma = opt.cl_ma;
   target_deg.reset();  // no target in wheel mode (QDT empty)
-  ramp = VelocityRamp::plan(v0, v1, session[param::kAcceleration] * kAccelUnitDegS2,
-                            session[param::kDeceleration] * kAccelUnitDegS2);
+  ramp = VelocityRamp::plan(v0, v1, accel_deg_s2(param::kAcceleration), accel_deg_s2(param::kDeceleration));
   ramp_start_us = now_us;
   ramp_start_deg = p0;
   motion = MotionMode::Wheel;
@@ -162,7 +162,7 @@ void Servo::Impl::act(const Frame& f, TimeUs now_us) {
     case Cmd::MoveDeg:
       if (motor_ok && have) {
         pulse_move = false;
-        move_to(now_us, from_user_ddeg(v), move_options(f, false));
+        move_to(now_us, from_user_ddeg(limit_user_ddeg(v)), move_options(f, false));
       }
       return;
     case Cmd::MoveRel:
@@ -171,7 +171,7 @@ void Servo::Impl::act(const Frame& f, TimeUs now_us) {
         double here_deg = 0.0, v_unused = 0.0;
         start_state(now_us, here_deg, v_unused);  // the present position (reference while tracking)
         const double base_user = to_user_ddeg(here_deg);
-        move_to(now_us, from_user_ddeg(base_user + v), move_options(f, false));
+        move_to(now_us, from_user_ddeg(limit_user_ddeg(base_user + v)), move_options(f, false));
       }
       return;
     case Cmd::MovePulse:
@@ -179,7 +179,7 @@ void Servo::Impl::act(const Frame& f, TimeUs now_us) {
         const std::int32_t pulse = std::clamp(v, kPulseMin_us, kPulseMax_us);
         const double user = static_cast<double>(pulse - kPulseCentre_us) * session[param::kAngularRange] / kPulseSpan_us;
         pulse_move = true;
-        move_to(now_us, from_user_ddeg(user), move_options(f, true));
+        move_to(now_us, from_user_ddeg(limit_user_ddeg(user)), move_options(f, true));
       }
       return;
     case Cmd::WheelDeg:
@@ -187,6 +187,9 @@ void Servo::Impl::act(const Frame& f, TimeUs now_us) {
       return;
     case Cmd::WheelRpm:
       if (motor_ok && have) wheel(now_us, static_cast<double>(v) * kDegSPerRpm * 10.0, move_options(f, false));
+      return;
+    case Cmd::RawDutyMove:
+      if (motor_ok && have) raw_duty_move(v);
       return;
     case Cmd::MaxSpeedRpm:
       if (have) session[param::kMaxSpeed] = round_i32(v * kDegSPerRpm * 10.0);
@@ -223,13 +226,29 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
   sensors = raw;
   have_sensors = true;
   if (state != PowerState::Serial) return limp_command();
+  protect(now_us, period_s);
+  enforce_limits(now_us);
 
-  if (safe == SafeReason::None) {
-    const SafeReason r = protection.update(sensors, period_s);
-    if (r != SafeReason::None) enter_safe_mode(r);
-  } else {
-    protection.update(sensors, period_s);
-  }
+  double p_ref = 0.0, v_ref = 0.0;
+  const ControlInput in = control_input(now_us, p_ref, v_ref);
+  physics::JointReading believed = sensors;
+  const double offset_rad = encoder_offset_ddeg / 10.0 * kRadPerDeg;
+  believed.position_rad += offset_rad;
+  physics::DriveCommand cmd = control_step(in, believed, spec.motor, period_s, ctrl);
+  cmd.ref_position_rad -= offset_rad;  // the plant's frame: true angle
+  if (motion == MotionMode::Limp || motion == MotionMode::RawDuty) cmd.ref_position_rad = sensors.position_rad;
+  // Wheel mode: the ramp is an exact reference too (the kinematic plant follows it;
+  // MuJoCo ignores the flag and follows the duty of the speed loop).
+  if (motion == MotionMode::Wheel && cmd.bridge_enabled) cmd.hold_reference = true;
+
+  update_stuck(now_us, p_ref, v_ref);
+  return cmd;
+}
+
+void Servo::Impl::protect(TimeUs now_us, double period_s) {
+  protection.set_soft_limit_time_us(static_cast<std::int64_t>(session[param::kCurrentSoftLimit]) * 1000);
+  const SafeReason r = protection.update(sensors, period_s);
+  if (safe == SafeReason::None && r != SafeReason::None) enter_safe_mode(r);
 
   // CH / CL: end the move when the current reaches the modifier's value.
   const double i_ma = std::fabs(sensors.motor_current_a) * 1000.0;
@@ -241,14 +260,17 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
       halt(now_us);
     }
   }
+}
 
+ControlInput Servo::Impl::control_input(TimeUs now_us, double& p_ref, double& v_ref) const {
   ControlInput in;
   in.angular_stiffness = session[param::kAngularStiffness];
   in.holding_stiffness = session[param::kHoldingStiffness];
   in.max_motor_duty = session[param::kMaxMotorDuty];
-  double p_ref = 0.0, v_ref = 0.0;
+  in.holding_deadband_rad = session[param::kHoldingDeadband] / 10.0 * kRadPerDeg;
+  // CGM: torque maximum in per mille of the stall torque = the same share of the stall current.
+  if (session[param::kTorqueMax] < 1000) in.current_limit_a = session[param::kTorqueMax] / 1000.0 * spec.stall_current_a;
   reference(now_us, p_ref, v_ref);
-  const double to_rad = kRadPerDeg;
   switch (motion) {
     case MotionMode::Limp:
       in.mode = DriveMode::Limp;
@@ -264,25 +286,67 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
       break;
     case MotionMode::Wheel:
       in.mode = DriveMode::Wheel;
-      in.wheel_velocity_rad_s = v_ref * to_rad;
+      in.wheel_velocity_rad_s = v_ref * kRadPerDeg;
+      break;
+    case MotionMode::RawDuty:
+      in.mode = DriveMode::OpenLoop;
+      in.open_loop_duty = session[param::kGyre] * raw_duty / 1000.0;
       break;
   }
-  in.ref_position_rad = (p_ref + turn_base_deg) * to_rad;
-  in.ref_velocity_rad_s = v_ref * to_rad;
-  in.target_position_rad = ((motion == MotionMode::Wheel ? p_ref : hold_deg) + turn_base_deg) * to_rad;
+  in.ref_position_rad = (p_ref + turn_base_deg) * kRadPerDeg;
+  in.ref_velocity_rad_s = v_ref * kRadPerDeg;
+  in.target_position_rad = ((motion == MotionMode::Wheel ? p_ref : hold_deg) + turn_base_deg) * kRadPerDeg;
+  return in;
+}
 
-  physics::JointReading believed = sensors;
-  const double offset_rad = encoder_offset_ddeg / 10.0 * to_rad;
-  believed.position_rad += offset_rad;
-  physics::DriveCommand cmd = control_step(in, believed, spec.motor, period_s, ctrl);
-  cmd.ref_position_rad -= offset_rad;  // the plant's frame: true angle
-  if (motion == MotionMode::Limp) cmd.ref_position_rad = sensors.position_rad;
-  // Wheel mode: the ramp is an exact reference too (the kinematic plant follows it;
-  // MuJoCo ignores the flag and follows the duty of the speed loop).
-  if (motion == MotionMode::Wheel && cmd.bridge_enabled) cmd.hold_reference = true;
+void Servo::Impl::raw_duty_move(std::int32_t duty_permille) {
+  clear_stuck();
+  halt_current_ma.reset();
+  limp_current_ma.reset();
+  target_deg.reset();  // open loop: no target (QDT empty)
+  raw_duty = duty_permille;
+  motion = MotionMode::RawDuty;
+}
 
-  update_stuck(now_us, p_ref, v_ref);
-  return cmd;
+double Servo::Impl::accel_deg_s2(std::size_t row) const {
+  return session[row] > 0 ? session[row] * kAccelUnitDegS2 : kNoRampAccelDegS2;
+}
+
+double Servo::Impl::limit_user_ddeg(double user_ddeg) const {
+  if (session[param::kLimitsEnabled] == 0) return user_ddeg;
+  return std::clamp(user_ddeg, static_cast<double>(session[param::kLimitNegative]),
+                    static_cast<double>(session[param::kLimitPositive]));
+}
+
+bool Servo::Impl::outside_limits() const {
+  if (session[param::kLimitsEnabled] == 0) return false;
+  const double u = to_user_ddeg(pos_deg());
+  const double tol = kStatusThresholds.settle_error_deg * 10.0;
+  return u < session[param::kLimitNegative] - tol || u > session[param::kLimitPositive] + tol;
+}
+
+void Servo::Impl::enforce_limits(TimeUs now_us) {
+  if (session[param::kLimitsEnabled] == 0 || safe != SafeReason::None) return;
+  const double u = to_user_ddeg(pos_deg());
+  switch (motion) {
+    case MotionMode::Wheel:
+    case MotionMode::RawDuty: {
+      const double v = motion == MotionMode::Wheel ? user_velocity_ddeg_s(ramp.target_velocity_deg_s())
+                                                   : static_cast<double>(raw_duty);
+      if ((u >= session[param::kLimitPositive] && v > 0) || (u <= session[param::kLimitNegative] && v < 0))
+        move_to(now_us, from_user_ddeg(limit_user_ddeg(u)), MoveOptions{});
+      return;
+    }
+    case MotionMode::Position:
+    case MotionMode::FullSpeed: {
+      const double target_user = to_user_ddeg(hold_deg);
+      if (phase(now_us) == ProfilePhase::Done && limit_user_ddeg(target_user) != target_user)
+        move_to(now_us, from_user_ddeg(limit_user_ddeg(target_user)), MoveOptions{});
+      return;
+    }
+    case MotionMode::Limp:
+      return;
+  }
 }
 
 }  // namespace lss::servo

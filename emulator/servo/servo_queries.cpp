@@ -28,6 +28,7 @@ double Servo::Impl::travel_speed_deg_s(TimeUs now_us) const {
       return std::fabs(ramp.target_velocity_deg_s());
     case MotionMode::FullSpeed:
       return phase(now_us) == ProfilePhase::Done ? 0.0 : physical_max_deg_s();
+    case MotionMode::RawDuty:
     case MotionMode::Limp:
       break;
   }
@@ -104,8 +105,12 @@ void Servo::Impl::answer_other(const Frame& f, TimeUs now_us, const QueryReply& 
     case Cmd::QModel: q.send_text(identity.model); return;
     case Cmd::QSerial: q.send(static_cast<std::int32_t>(identity.serial)); return;
     case Cmd::QFirmware:
-      q.send(variant >= 1 && variant <= 3 ? spec.firmware_detail[variant - 1] : spec.firmware_version);
+      if (variant == 3) q.send_text(spec.firmware_dotted);
+      else q.send(variant == 1 || variant == 2 ? spec.firmware_detail[variant - 1] : spec.firmware_version);
       return;
+    case Cmd::QModelCode: q.send(spec.model_code); return;
+    case Cmd::QCommandReply: q.send(0); return;  // actions are never acknowledged
+    case Cmd::QMotorDuty: q.send(round_i32(session[param::kGyre] * sensors.duty_applied * 1000.0)); return;
     case Cmd::QVoltage: q.send(round_i32(sensors.bus_voltage_v * 1000.0)); return;
     case Cmd::QTemperature: q.send(round_i32(sensors.case_temp_c * 10.0)); return;
     case Cmd::QCurrent: q.send(round_i32(std::fabs(sensors.supply_current_a) * 1000.0)); return;

@@ -26,6 +26,9 @@ ProfilePhase Servo::Impl::phase(TimeUs now_us) const {
     case MotionMode::FullSpeed:
       return std::fabs(hold_deg - pos_deg()) > kStatusThresholds.settle_error_deg ? ProfilePhase::Traveling
                                                                                   : ProfilePhase::Done;
+    case MotionMode::RawDuty:  // open loop: travelling while it turns
+      return std::fabs(vel_deg_s()) > kStatusThresholds.free_speed_deg_s ? ProfilePhase::Traveling
+                                                                         : ProfilePhase::Done;
     case MotionMode::Limp:
       break;
   }
@@ -42,6 +45,7 @@ std::int32_t Servo::Impl::status(TimeUs now_us) const {
   if (safe != SafeReason::None) return 10;
   if (motion == MotionMode::Limp)
     return std::fabs(vel_deg_s()) > kStatusThresholds.free_speed_deg_s ? 2 : 1;
+  if (outside_limits()) return 7;  // held (or pushed) outside [LN, LP]: being driven back
   if (blocked) return 9;
   if (stuck) return 8;
   switch (phase(now_us)) {
@@ -81,6 +85,7 @@ void Servo::Impl::update_stuck(TimeUs now_us, double p_ref_deg, double v_ref_deg
     case MotionMode::Wheel:
       off = std::fabs(v_ref_deg_s - vel_deg_s()) > std::max(th.free_speed_deg_s, 0.5 * std::fabs(v_ref_deg_s));
       break;
+    case MotionMode::RawDuty:  // open loop: no reference to be off
     case MotionMode::Limp:
       break;
   }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/servo.hpp"
 #include "protocol/parser.hpp"
 #include "tests/physics/test_support.hpp"
@@ -293,6 +294,98 @@ TEST(ServoOnPhysics, StallCurrentTripsOverCurrentAndRetripsAfterReset) {
   rig.send("#0D900");  // still blocked: the stall current trips it again
   rig.run_for(2'000'000);
   EXPECT_EQ(rig.safe_reason(), 1);
+}
+
+// ---- newer firmware commands on the MuJoCo plant (DESIGN.md "Newer firmware")
+
+TEST(ServoOnPhysics, RawDutyMoveSpinsAtTheMotorModelsSpeed) {
+  PhysicsRig rig("LSS-ST1", {.gravity = false}, 12000);
+  rig.boot();
+  rig.send("#0RDM500");
+  rig.run_for(1'500'000);
+  EXPECT_EQ(rig.query_int("#0QMD", "QMD"), 500);
+  const ServoModel* m = ServoModelTable::builtin().find("LSS-ST1");
+  ASSERT_NE(m, nullptr);
+  // no-load speed of the motor model at half duty; friction takes a little off
+  const double no_load_ddeg_s = 0.5 * 12.0 / m->ke_v_s_rad * kDegPerRad * 10.0;
+  const double measured = static_cast<double>(rig.query_int("#0QWD", "QWD"));
+  EXPECT_LT(measured, no_load_ddeg_s);
+  EXPECT_GT(measured, 0.85 * no_load_ddeg_s);
+}
+
+TEST(ServoOnPhysics, TorqueMaximumCapsStallCurrent) {
+  std::int64_t qc[2] = {0, 0};
+  double motor_a[2] = {0.0, 0.0};
+  for (int capped = 0; capped < 2; ++capped) {
+    PhysicsRig rig;
+    rig.boot();
+    if (capped) rig.send("#0CGM300");
+    rig.plant().set_blocked(0, true);
+    rig.send("#0D900");
+    rig.run_for(150'000);
+    qc[capped] = rig.query_int("#0QC", "QC");
+    motor_a[capped] = std::fabs(rig.plant().reading(0).motor_current_a);
+  }
+  const ServoModel* m = ServoModelTable::builtin().find("LSS-ST1");
+  ASSERT_NE(m, nullptr);
+  // the motor's current (torque) at 30 % of the stall current; QC (the supply's, PWM-averaged) far lower
+  EXPECT_GT(motor_a[0], 0.8 * m->ref_stall_current_12v_a);
+  EXPECT_NEAR(motor_a[1], 0.3 * m->ref_stall_current_12v_a, 0.05 * m->ref_stall_current_12v_a);
+  EXPECT_LT(qc[1], qc[0] / 2);
+}
+
+TEST(ServoOnPhysics, HoldingDeadbandLowersHoldingCurrentUnderGravity) {
+  PhysicsRig plain("LSS-ST1", {.mass_kg = 0.5, .arm_m = 0.1});
+  PhysicsRig banded("LSS-ST1", {.mass_kg = 0.5, .arm_m = 0.1});
+  for (PhysicsRig* rig : {&plain, &banded}) {
+    rig->boot();
+    if (rig == &banded) rig->send("#0CHD300");
+    rig->send("#0D0");
+    rig->run_for(1'500'000);
+  }
+  EXPECT_LT(banded.query_int("#0QC", "QC"), plain.query_int("#0QC", "QC") - 50);
+  // it sags within the band, toward where the load needs less torque
+  const auto sag = std::abs(banded.query_int("#0QD", "QD"));
+  EXPECT_GT(sag, std::abs(plain.query_int("#0QD", "QD")) + 20);
+  EXPECT_LE(sag, 310);
+}
+
+TEST(ServoOnPhysics, PushedOutsideTheLimitsReportsSevenAndIsDrivenBack) {
+  PhysicsRig rig;
+  rig.boot();
+  rig.send("#0CLE1");
+  rig.send("#0CLP300");
+  rig.send("#0D295");
+  rig.run_for(1'000'000);
+  EXPECT_EQ(rig.status(), 6);
+  rig.plant().set_external_torque_mnm(0, 800.0);  // pushes the horn past LP
+  rig.run_for(500'000);
+  EXPECT_GT(rig.query_int("#0QD", "QD"), 310);
+  EXPECT_EQ(rig.status(), 7);
+  rig.plant().set_external_torque_mnm(0, 0.0);
+  rig.run_for(500'000);
+  EXPECT_NEAR(static_cast<double>(rig.query_int("#0QD", "QD")), 295.0, 5.0);
+  EXPECT_EQ(rig.status(), 6);
+}
+
+TEST(ServoOnPhysics, SoftLimitTimeShortensTheStallTrip) {
+  TimeUs trip_us[2] = {0, 0};
+  for (int soft = 0; soft < 2; ++soft) {
+    PhysicsRig rig;
+    rig.boot();
+    if (soft) rig.send("#0SCSL100");
+    rig.plant().set_blocked(0, true);
+    rig.send("#0D900");
+    const TimeUs start = rig.now();
+    while (rig.servo().snapshot().safe_mode_reason == 0 && rig.now() - start < 2'000'000) rig.step();
+    EXPECT_EQ(rig.servo().snapshot().safe_mode_reason, 1);
+    trip_us[soft] = rig.now() - start;
+  }
+  // SCSL100: 100 ms after the current first exceeds the continuous limit (it
+  // takes a few tens of ms to rise as the profile's reference runs away)
+  EXPECT_GE(trip_us[1], 100'000);
+  EXPECT_LT(trip_us[1], 200'000);
+  EXPECT_GT(trip_us[0], trip_us[1] + 150'000) << "the default trips later (I2t budget)";
 }
 
 }  // namespace

@@ -113,7 +113,9 @@ TEST_P(ParameterRow, FactoryValueAndMaps) {
   }
   EXPECT_TRUE(protocol::param_value_ok(p, factory_of(row, model)));
   EXPECT_EQ(b.read(p, 1), factory_of(row, model));
-  if (p.session) EXPECT_EQ(b.read(p, 0), factory_of(row, model));
+  if (p.session) {
+    EXPECT_EQ(b.read(p, 0), factory_of(row, model));
+  }
 }
 
 TEST_P(ParameterRow, ActionSetsTheSessionOnly) {
@@ -144,11 +146,15 @@ TEST_P(ParameterRow, ConfigStoresAndSurvivesARestart) {
     Bench b(store, model);
     EXPECT_TRUE(b.send(std::string(p.config) + std::to_string(v)).empty());
     EXPECT_EQ(b.read(p, 1), v);
-    if (p.session) EXPECT_EQ(b.read(p, 0), p.config_changes_session ? v : def);
+    if (p.session) {
+      EXPECT_EQ(b.read(p, 0), p.config_changes_session ? v : def);
+    }
   }
   Bench again(store, model);
   EXPECT_EQ(again.read(p, 1), v);
-  if (p.session) EXPECT_EQ(again.read(p, 0), v);
+  if (p.session) {
+    EXPECT_EQ(again.read(p, 0), v);
+  }
 }
 
 TEST_P(ParameterRow, OutOfRangeFollowsTheRule) {

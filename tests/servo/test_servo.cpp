@@ -386,7 +386,8 @@ TEST(ServoQueries, IdentityAndFirmware) {
   EXPECT_EQ(r.query("#0QF"), "*0QF370");
   EXPECT_EQ(reply_value(r.query("#0QF1"), "*0QF"), 370);
   EXPECT_EQ(reply_value(r.query("#0QF2"), "*0QF"), 0);
-  EXPECT_EQ(reply_value(r.query("#0QF3"), "*0QF"), 0);
+  // QF3 is dotted (DESIGN.md "Newer firmware"), from the model table
+  EXPECT_EQ(r.query("#0QF3"), "*0QF" + std::string(model_spec("LSS-HS1").firmware_dotted));
   EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd("LSS-HS1")));
 }
 
