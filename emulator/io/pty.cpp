@@ -1,5 +1,6 @@
 // pty endpoint: openpty, raw termios, stable symlink, non-blocking writes, client
-// open/close seen through inotify on the slave device (for the log only).
+// open/close seen through inotify on the slave device: replies are dropped while
+// nobody has it open, and what the last client left unread is discarded.
 #include "emulator/io/pty.hpp"
 
 #include <fcntl.h>
@@ -145,6 +146,9 @@ void PtyEndpoint::handle_client_events(const char* buf, std::size_t n) {
     if (ev->mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE)) {
       if (clients_open_ > 0) --clients_open_;
       log_->info("pty {}: client closed it ({} open)", link_path_, clients_open_);
+      // Replies the last client did not read stay in the tty (we hold the slave
+      // open): discard them, as a closed serial port does, before anyone else reads.
+      if (clients_open_ == 0 && slave_fd_ >= 0) ::tcflush(slave_fd_, TCIFLUSH);
     }
     off += sizeof(inotify_event) + ev->len;
   }
@@ -173,14 +177,15 @@ void PtyEndpoint::watch_clients() {
 
 void PtyEndpoint::send(std::span<const std::uint8_t> bytes) {
   if (closed_ || bytes.empty()) return;
+  // Read the open/close events queued until now (one non-blocking read when there
+  // are none): a client's open() queues its event before it can write a query,
+  // and its close() before anyone else can open, so the count is exact here. A
+  // count left from the event handler's last run would be stale: replies to a
+  // client already gone would wait in the tty for the next one.
+  drain_client_events();
   if (clients_known_ && clients_open_ == 0) {
-    // A client's open() queues its event before it can write a query, so reading
-    // the events now never loses the reply to a client that just opened the pty.
-    drain_client_events();
-    if (clients_known_ && clients_open_ == 0) {
-      dropped_bytes_ += bytes.size();
-      return;
-    }
+    dropped_bytes_ += bytes.size();
+    return;
   }
   std::size_t done = 0;
   while (done < bytes.size()) {

@@ -145,6 +145,54 @@ TEST(Pty, RepliesNobodyCouldReadAreNotSeenByALaterClient) {
   EXPECT_EQ(pty.clients_open(), 0);
 }
 
+std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+// Issue 14: the open count was refreshed only when it was 0, so a reply due
+// after a client had closed (its close not yet seen) went into the tty.
+TEST(Pty, AReplyDueAfterTheClientClosedIsDroppedEvenBeforeTheLoopSawTheClose) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  pty.send(bytes_of("*0QID0\r"));  // a is open: written
+  EXPECT_EQ(pty.clients_open(), 1);
+  ::close(a);
+  pty.send(bytes_of("*0QD5\r"));  // due after a left: nobody can read it
+  EXPECT_EQ(pty.clients_open(), 0);
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(b, 0);
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads replies meant for the one that left";
+  ::close(b);
+}
+
+// What a client left unread when it closed is not there for the next one.
+TEST(Pty, RepliesTheLastClientLeftUnreadAreDiscardedWhenItCloses) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  pty.send(bytes_of("*0QID0\r"));
+  ASSERT_TRUE(readable(a, 1000));
+  ::close(a);  // without reading it
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(b, 0);
+  // The loop sees a's close (count 0: discard) then b's open, in that order.
+  for (int i = 0; i < 100 && readable(b, 0); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads what the last one left unread";
+  EXPECT_EQ(pty.clients_open(), 1);
+  pty.send(bytes_of("*0QD5\r"));
+  ASSERT_TRUE(readable(b, 1000));
+  char buf[16] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(b, buf, sizeof buf), 0))), "*0QD5\r");
+  ::close(b);
+}
+
 TEST(Pty, NobodyReadingNeverBlocks) {
   TempDir dir;
   asio::io_context io;
