@@ -161,6 +161,12 @@ struct Bus::Impl {
   std::uint64_t next_tx_seq = 1;
   std::vector<std::uint8_t> out_run;
   TimeUs out_run_us = 0;
+  // observers only (filled while one is registered)
+  std::string host_raw;                ///< host bytes of the frame being parsed, as written
+  std::uint64_t garbage_run = 0;       ///< discarded host bytes not yet announced
+  TimeUs garbage_run_us = 0;
+  const protocol::Frame* frame_delivered = nullptr;  ///< the frame whose replies are being queued
+  std::vector<AppliedFault> applied;   ///< faults that acted on the reply being queued
   // physics
   Ns next_physics = 0;
   // faults
@@ -230,6 +236,7 @@ struct Bus::Impl {
       s.powered = true;
       plant->set_powered(i, true);
       s.servo->power_on(now_us());
+      announce_power(i, true);
     } else {
       s.powered = false;
       s.servo->power_off(now_us());
@@ -237,7 +244,14 @@ struct Bus::Impl {
       // A reply being sent is cut where it is; queued ones never start.
       std::erase_if(line, [&](const Tx& tx) { return tx.source == static_cast<int>(i); });
       s.tx_free = 0;
+      announce_power(i, false);
     }
+  }
+
+  void announce_power(std::size_t i, bool on) {
+    if (observers.empty()) return;
+    const PowerEvent e{i, slots[i].servo->session_id(), on, now_us()};
+    for (auto* o : observers) o->on_power(e);
   }
 
   // ---- host → servos -----------------------------------------------------
@@ -265,8 +279,10 @@ struct Bus::Impl {
     auto& parser = parsers[hb.baud];
     const auto garbage_before = parser.stats().garbage_bytes;
     auto frame = parser.push(hb.byte);
-    counters.garbage_bytes += parser.stats().garbage_bytes - garbage_before;
+    const std::uint64_t garbage = parser.stats().garbage_bytes - garbage_before;
+    counters.garbage_bytes += garbage;
     const bool line_end = hb.byte == '\r' || hb.byte == '\n';
+    if (!observers.empty()) track_raw(hb, garbage, frame.has_value());
     if (frame) {
       if (line_open) {
         line_earlier_frames_end = std::max(line_earlier_frames_end, line_this_frame_end);
@@ -275,16 +291,43 @@ struct Bus::Impl {
       }
       line_this_frame_end = 0;
       deliver(*frame, hb.baud);
+      if (!line_end && !observers.empty()) host_raw += static_cast<char>(hb.byte);
       line_open = !line_end;
     } else if (line_end) {
       line_open = false;
     }
   }
 
+  /// Observers only: keeps the host bytes of the frame being parsed (its `raw`)
+  /// and announces runs of discarded bytes when they end.
+  void track_raw(const HostByte& hb, std::uint64_t garbage, bool frame_done) {
+    const char c = static_cast<char>(hb.byte);
+    // The byte that completes a frame belongs to it when it ends a line, else
+    // it starts the next command ('#', or the letter of a group line's next
+    // query): arrive() adds it after the frame is announced.
+    const bool line_end = c == '\r' || c == '\n';
+    if (!frame_done || line_end) host_raw += c;
+    if (garbage > 0) {
+      host_raw.erase(0, std::min<std::size_t>(host_raw.size(), garbage));
+      if (garbage_run == 0) garbage_run_us = to_us_ceil(hb.at);
+      garbage_run += garbage;
+      garbage_run_us = to_us_ceil(hb.at);
+    }
+    // Bounded: the parser discards longer frames anyway.
+    if (host_raw.size() > 2 * protocol::Parser::kMaxFrameLength)
+      host_raw.erase(0, host_raw.size() - protocol::Parser::kMaxFrameLength);
+    // A run ends at a byte that is not discarded, or when the host line falls idle.
+    if (garbage_run > 0 && (garbage == 0 || host_rx.empty())) {
+      const GarbageEvent e{garbage_run, garbage_run_us};
+      garbage_run = 0;
+      for (auto* o : observers) o->on_garbage(e);
+    }
+  }
+
   void deliver(const protocol::Frame& frame, std::uint32_t baud) {
     ++counters.frames_in;
     const TimeUs t = now_us();
-    for (auto* o : observers) o->on_frame(frame, baud, t);
+    if (!observers.empty()) announce_frame(frame, baud, t);
     for (std::size_t i = 0; i < slots.size(); ++i) {
       Slot& s = slots[i];
       if (!s.powered) continue;
@@ -309,9 +352,17 @@ struct Bus::Impl {
         continue;
       }
       delivering = true;
+      frame_delivered = &frame;
       s.servo->on_frame(frame, t, s.reply_fn);
+      frame_delivered = nullptr;
       delivering = false;
     }
+  }
+
+  void announce_frame(const protocol::Frame& frame, std::uint32_t baud, TimeUs t) {
+    const FrameEvent e{frame, baud, t, host_raw};
+    for (auto* o : observers) o->on_frame(e);
+    host_raw.clear();
   }
 
   // ---- servos → host -----------------------------------------------------
@@ -321,13 +372,20 @@ struct Bus::Impl {
     if (!s.powered || reply.size == 0) return;
     std::string text(reply.view());
     Ns ready = std::max(now, to_ns(ready_us));
+    const bool observed = !observers.empty();
+    if (observed) applied.clear();
     for (auto& f : faults) {
       if (!targets(f, i)) continue;
       const auto& spec = f.active.spec;
+      bool acted = false;
       switch (spec.kind) {
         case FaultKind::DropReply:
           if (rng.chance(spec.probability)) {
             ++counters.replies_dropped;
+            if (observed) {
+              applied.push_back({f.active.id, spec.kind});
+              announce_reply(i, reply.view(), {}, kNeverNs);
+            }
             return;
           }
           break;
@@ -335,23 +393,27 @@ struct Bus::Impl {
           if (rng.chance(spec.probability)) {
             ready += static_cast<Ns>(spec.delay_ms) * 1'000'000;
             ++counters.replies_delayed;
+            acted = true;
           }
           break;
         case FaultKind::TruncateReply:
           if (text.size() > 1 && rng.chance(spec.probability)) {
             text.resize(1 + rng.below(text.size() - 1));
             ++counters.replies_truncated;
+            acted = true;
           }
           break;
         case FaultKind::CorruptReply:
           if (rng.chance(spec.probability)) {
             flip_bits(text, spec.bit_flips);
             ++counters.replies_corrupted;
+            acted = true;
           }
           break;
         default:
           break;
       }
+      if (acted && observed) applied.push_back({f.active.id, spec.kind});
     }
     Tx tx;
     tx.seq = next_tx_seq++;
@@ -369,8 +431,23 @@ struct Bus::Impl {
     s.tx_free = tx.start + wire_ns(tx.bytes.size(), tx.baud, tx.fast);
     if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
     ++counters.replies_out;
-    for (auto* o : observers) o->on_reply(i, reply.view(), to_us_ceil(tx.start));
+    if (observed) announce_reply(i, reply.view(), tx.bytes, tx.start);
     line.push_back(std::move(tx));
+  }
+
+  /// A reply queued (start on the wire known) or dropped (start kNeverNs).
+  void announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ns start) {
+    ReplyEvent e;
+    e.slot = i;
+    e.id = slots[i].servo->session_id();
+    e.cmd = frame_delivered ? frame_delivered->spec->reply : std::string_view{};
+    e.text = meant;
+    e.wire = wire;
+    e.start_us = to_us_ceil(start);
+    e.query_end_us = now_us();
+    e.faults = applied;
+    e.dropped = start == kNeverNs;
+    for (auto* o : observers) o->on_reply(e);
   }
 
   /// Flips `n` distinct bits of `text` (all of them if it has fewer).
@@ -426,8 +503,11 @@ struct Bus::Impl {
         ++counters.replies_corrupted;
       }
     }
+    if (observers.empty()) return;
     const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
-    for (auto* o : observers) o->on_collision(slot_of(a), slot_of(b), to_us_ceil(at));
+    const auto id_of = [this](const Tx& x) { return x.source >= 0 ? int{slots[static_cast<std::size_t>(x.source)].servo->session_id()} : -1; };
+    const CollisionEvent e{slot_of(a), slot_of(b), id_of(a), id_of(b), to_us_ceil(at)};
+    for (auto* o : observers) o->on_collision(e);
   }
 
   void emit(std::uint8_t byte, TimeUs at_us) {
@@ -479,14 +559,22 @@ struct Bus::Impl {
     if (spec.kind == FaultKind::Noise) rec.next_noise = now + kNsPerSecond / spec.bytes_per_s;
     faults.push_back(rec);
     reapply(rec.slots);
+    announce_fault(rec.active, FaultChange::Added);
     return rec.active;
   }
 
-  bool remove_fault(std::string_view id) {
+  void announce_fault(const ActiveFault& f, FaultChange change) {
+    if (observers.empty()) return;
+    const FaultEvent e{f, change, now_us()};
+    for (auto* o : observers) o->on_fault(e);
+  }
+
+  bool remove_fault(std::string_view id, FaultChange change = FaultChange::Removed) {
     auto it = std::find_if(faults.begin(), faults.end(), [&](const FaultRec& f) { return f.active.id == id; });
     if (it == faults.end()) return false;
     std::vector<std::size_t> affected = it->slots;
     const bool was_duplicate = it->active.spec.kind == FaultKind::DuplicateId;
+    announce_fault(it->active, change);
     faults.erase(it);
     if (was_duplicate)
       for (std::size_t i : affected) slots[i].servo->set_alias_id(std::nullopt);
@@ -565,12 +653,36 @@ struct Bus::Impl {
     return n;
   }
 
+  /// A servo's timers; observers hear of a boot that ends here.
+  void tick(std::size_t i) {
+    servo::Servo& sv = *slots[i].servo;
+    slots[i].last_tick_us = now_us();
+    const bool was_booting = sv.power_state() == servo::PowerState::Booting;
+    sv.tick(now_us());
+    if (!observers.empty() && was_booting && sv.power_state() != servo::PowerState::Booting) {
+      const BootEvent e{i, sv.session_id(), sv.power_state() == servo::PowerState::Rc, now_us()};
+      for (auto* o : observers) o->on_boot(e);
+    }
+  }
+
   void run_physics() {
     const TimeUs t = now_us();
     const double period_s = static_cast<double>(plant->period_us()) * 1e-6;
+    const bool observed = !observers.empty();
     for (std::size_t i = 0; i < slots.size(); ++i) {
       if (!slots[i].powered) continue;
-      plant->command(i, slots[i].servo->control(plant->reading(i), t, period_s));
+      servo::Servo& sv = *slots[i].servo;
+      const std::int32_t safe_before = observed ? sv.safe_mode_reason() : 0;
+      plant->command(i, sv.control(plant->reading(i), t, period_s));
+      if (observed && safe_before == 0 && sv.safe_mode_reason() != 0) {
+        const SafeModeEvent e{i, sv.session_id(), sv.safe_mode_reason(), t};
+        for (auto* o : observers) o->on_safe_mode(e);
+      }
+    }
+    // Samplers read every servo and the plant between periods, before the next step starts.
+    if (observed) {
+      const PhysicsEvent e{t};
+      for (auto* o : observers) o->on_physics(e);
     }
     plant->step();
     next_physics += to_ns(plant->period_us());
@@ -584,7 +696,7 @@ struct Bus::Impl {
       now = std::max(now, n.at);
       switch (n.ev) {
         case Ev::Expiry:
-          remove_fault(std::string(faults[n.index].active.id));
+          remove_fault(std::string(faults[n.index].active.id), FaultChange::Expired);
           break;
         case Ev::HostByte: {
           const HostByte hb = host_rx.front();
@@ -593,8 +705,7 @@ struct Bus::Impl {
           break;
         }
         case Ev::Tick:
-          slots[n.index].last_tick_us = now_us();
-          slots[n.index].servo->tick(now_us());
+          tick(n.index);
           break;
         case Ev::Physics:
           run_physics();
@@ -701,7 +812,7 @@ bool Bus::remove_fault(std::string_view id, TimeUs now_us) {
 
 void Bus::clear_faults(TimeUs now_us) {
   advance_to(now_us);
-  while (!impl_->faults.empty()) impl_->remove_fault(std::string(impl_->faults.front().active.id));
+  while (!impl_->faults.empty()) impl_->remove_fault(std::string(impl_->faults.front().active.id), FaultChange::Removed);
 }
 
 std::vector<ActiveFault> Bus::faults() const {

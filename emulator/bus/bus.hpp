@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "emulator/bus/events.hpp"
 #include "emulator/bus/faults.hpp"
 #include "emulator/physics/plant.hpp"
 #include "emulator/time.hpp"
@@ -91,20 +92,34 @@ enum class Direction : std::uint8_t {
   ServosToHost,  ///< the shared servo TX line, the host's RX
 };
 
-/// A tap on the bus (sniffer, trace, record/replay). Every hook has an empty
-/// default; with no observer registered the bus does no extra work.
+/// A tap on the bus (sniffer, trace, logs, record/replay, the control
+/// layer). Every hook has an empty default and is called on the bus's thread,
+/// at the virtual time of what it reports (events.hpp). With no observer
+/// registered the bus builds no event and does no extra work.
 class BusObserver {
  public:
   virtual ~BusObserver() = default;
   /// Bytes at the virtual time they finished on their line (what the host
   /// receives, collisions and faults included, for ServosToHost).
   virtual void on_bytes(Direction /*dir*/, std::span<const std::uint8_t> /*bytes*/, TimeUs /*at_us*/) {}
-  /// A frame decoded from the host's bytes at `baud`, at the time its last byte arrived.
-  virtual void on_frame(const protocol::Frame& /*frame*/, std::uint32_t /*baud*/, TimeUs /*at_us*/) {}
-  /// A reply as servo `slot` meant it, and when its first byte starts on the wire (after faults).
-  virtual void on_reply(std::size_t /*slot*/, std::string_view /*text*/, TimeUs /*start_us*/) {}
-  /// Two transmissions overlapped (`slot` is SIZE_MAX for a noise burst).
-  virtual void on_collision(std::size_t /*slot_a*/, std::size_t /*slot_b*/, TimeUs /*at_us*/) {}
+  /// A frame decoded from the host's bytes.
+  virtual void on_frame(const FrameEvent& /*event*/) {}
+  /// A reply a servo queued (its start time is known then), or one a fault dropped.
+  virtual void on_reply(const ReplyEvent& /*event*/) {}
+  /// Two transmissions overlapped.
+  virtual void on_collision(const CollisionEvent& /*event*/) {}
+  /// A run of host bytes the parser discarded.
+  virtual void on_garbage(const GarbageEvent& /*event*/) {}
+  /// A servo was powered on or off.
+  virtual void on_power(const PowerEvent& /*event*/) {}
+  /// A servo's boot silence ended.
+  virtual void on_boot(const BootEvent& /*event*/) {}
+  /// A servo entered safe mode.
+  virtual void on_safe_mode(const SafeModeEvent& /*event*/) {}
+  /// A fault was added, expired or was removed.
+  virtual void on_fault(const FaultEvent& /*event*/) {}
+  /// A physics period ended.
+  virtual void on_physics(const PhysicsEvent& /*event*/) {}
 };
 
 /// What Bus::power does to a servo.

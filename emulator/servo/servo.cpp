@@ -939,6 +939,7 @@ void Servo::set_alias_id(std::optional<std::uint8_t> alias) { impl_->alias = ali
 void Servo::set_encoder_offset_ddeg(std::int32_t offset_ddeg) { impl_->encoder_offset_ddeg = offset_ddeg; }
 
 ServoSnapshot Servo::snapshot() const { return impl_->snapshot(); }
+std::int32_t Servo::safe_mode_reason() const { return static_cast<std::int32_t>(impl_->safe); }
 
 void Servo::set_stored_rc_mode(std::int32_t rc_mode) {
   impl_->write_eeprom(key::kRcMode, (rc_mode == 1 || rc_mode == 2) ? rc_mode : 0);

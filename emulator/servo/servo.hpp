@@ -99,6 +99,9 @@ class Servo {
   void set_alias_id(std::optional<std::uint8_t> alias);
   void set_encoder_offset_ddeg(std::int32_t offset_ddeg);
 
+  /// What Q1 answers now (0 none, 1 current, 2 voltage, 3 temperature); cheap.
+  std::int32_t safe_mode_reason() const;
+
   /// State for the control API, as of the last frame/tick/control call (queries
   /// are answered from the same state).
   ServoSnapshot snapshot() const;

@@ -469,9 +469,9 @@ struct Tap : bus::BusObserver {
   void on_bytes(bus::Direction d, std::span<const std::uint8_t> b, TimeUs) override {
     (d == bus::Direction::HostToServos ? in : out).append(b.begin(), b.end());
   }
-  void on_frame(const protocol::Frame&, std::uint32_t, TimeUs) override { ++frames; }
-  void on_reply(std::size_t, std::string_view text, TimeUs) override { replies.append(text); }
-  void on_collision(std::size_t, std::size_t, TimeUs) override { ++collisions; }
+  void on_frame(const bus::FrameEvent&) override { ++frames; }
+  void on_reply(const bus::ReplyEvent& e) override { replies.append(e.text); }
+  void on_collision(const bus::CollisionEvent&) override { ++collisions; }
 };
 }  // namespace
 

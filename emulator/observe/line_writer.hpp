@@ -1,0 +1,68 @@
+// AsyncLineWriter: lines from the bus's thread to a file descriptor through a
+// bounded queue and a writer thread of its own. push() never blocks and never
+// waits for the disk: when the queue is full the line is dropped and counted,
+// so a slow disk or a stalled stderr pipe cannot delay a reply. Lines go to the
+// kernel with write(2) as soon as the writer wakes (no user-space buffer), so a
+// run that crashes keeps everything written before.
+#pragma once
+
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+
+namespace lss::observe {
+
+class AsyncLineWriter {
+ public:
+  /// Default bound of the queue: lines waiting for the writer, in bytes.
+  static constexpr std::size_t kDefaultMaxQueuedBytes = 8u << 20;
+
+  /// Writes to `fd`; closes it at destruction when `owns_fd`. `name` appears in error texts.
+  AsyncLineWriter(int fd, bool owns_fd, std::string name, std::size_t max_queued_bytes = kDefaultMaxQueuedBytes);
+  /// Opens (creates or truncates) `path` for writing; "-" is stderr. Throws
+  /// std::runtime_error "<path>: <reason>" when it cannot.
+  static int open_output(const std::string& path);
+  /// Writes what is queued, stops the thread, closes the fd if owned.
+  ~AsyncLineWriter();
+  AsyncLineWriter(const AsyncLineWriter&) = delete;
+  AsyncLineWriter& operator=(const AsyncLineWriter&) = delete;
+
+  /// Queues `line` plus '\n'. False (and counted in dropped()) when the queue is full
+  /// or the output failed. Never blocks on I/O.
+  bool push(std::string_view line);
+  /// Blocks until every line queued so far has been handed to the kernel (tests, shutdown).
+  void flush();
+
+  std::uint64_t dropped() const;
+  std::uint64_t written() const;  ///< lines handed to the kernel
+  /// The first write error ("<name>: No space left on device"), empty when none.
+  std::string error() const;
+
+ private:
+  void run();
+  void write_all(const std::string& data);
+
+  const int fd_;
+  const bool owns_fd_;
+  const std::string name_;
+  const std::size_t max_queued_bytes_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;     ///< the writer: something queued, or stop
+  std::condition_variable drained_;  ///< flush(): the writer caught up
+  std::string queued_;               ///< under mutex_
+  std::size_t queued_lines_ = 0;     ///< under mutex_
+  std::uint64_t pushed_ = 0;         ///< under mutex_: lines accepted
+  std::uint64_t done_ = 0;           ///< under mutex_: lines written (or lost to an error)
+  std::uint64_t written_ = 0;        ///< under mutex_
+  std::uint64_t dropped_ = 0;        ///< under mutex_
+  std::string error_;                ///< under mutex_
+  bool stop_ = false;                ///< under mutex_
+  std::thread thread_;
+};
+
+}  // namespace lss::observe

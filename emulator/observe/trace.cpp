@@ -1,0 +1,133 @@
+// Trace: the column table, CSV formatting and the sampling observer.
+#include "emulator/observe/trace.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+#include "emulator/servo/servo.hpp"
+
+namespace lss::observe {
+namespace {
+
+void put(std::string& out, std::int64_t v) {
+  std::array<char, 24> buf;
+  auto [p, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  out.append(buf.data(), p);
+}
+
+/// Tenths, signed, e.g. -37.5 (what duty_pct needs without printf's locale).
+void put_tenths(std::string& out, double v) {
+  const auto t = static_cast<std::int64_t>(std::llround(v * 10.0));
+  if (t < 0) out += '-';
+  const std::int64_t a = t < 0 ? -t : t;
+  put(out, a / 10);
+  out += '.';
+  put(out, a % 10);
+}
+
+struct Column {
+  std::string_view name;
+  void (*write)(std::string& out, const TraceRow& r);
+};
+
+// One row per column: the header and every row come from this table.
+constexpr std::array<Column, 13> kColumns = {{
+    {"t_us", [](std::string& o, const TraceRow& r) { put(o, r.t_us); }},
+    {"bus", [](std::string& o, const TraceRow& r) { o += r.bus; }},
+    {"id", [](std::string& o, const TraceRow& r) { put(o, r.id); }},
+    {"status", [](std::string& o, const TraceRow& r) { put(o, r.status); }},
+    {"position_ddeg", [](std::string& o, const TraceRow& r) { put(o, r.position_ddeg); }},
+    {"target_ddeg", [](std::string& o, const TraceRow& r) { if (r.target_ddeg) put(o, *r.target_ddeg); }},
+    {"velocity_ddeg_s", [](std::string& o, const TraceRow& r) { put(o, r.velocity_ddeg_s); }},
+    {"duty_pct", [](std::string& o, const TraceRow& r) { put_tenths(o, r.duty_pct); }},
+    {"current_ma", [](std::string& o, const TraceRow& r) { put(o, r.current_ma); }},
+    {"voltage_mv", [](std::string& o, const TraceRow& r) { put(o, r.voltage_mv); }},
+    {"winding_dc", [](std::string& o, const TraceRow& r) { put(o, r.winding_dc); }},
+    {"case_dc", [](std::string& o, const TraceRow& r) { put(o, r.case_dc); }},
+    {"safe_reason", [](std::string& o, const TraceRow& r) { put(o, r.safe_reason); }},
+}};
+
+constexpr std::array<std::string_view, kColumns.size()> column_names() {
+  std::array<std::string_view, kColumns.size()> names{};
+  for (std::size_t i = 0; i < kColumns.size(); ++i) names[i] = kColumns[i].name;
+  return names;
+}
+constexpr auto kColumnNames = column_names();
+
+void append_row(std::string& out, const TraceRow& row) {
+  for (std::size_t i = 0; i < kColumns.size(); ++i) {
+    if (i) out += ',';
+    kColumns[i].write(out, row);
+  }
+}
+
+}  // namespace
+
+std::span<const std::string_view> trace_columns() { return kColumnNames; }
+
+std::string trace_csv_header() {
+  std::string s;
+  for (auto name : kColumnNames) {
+    if (!s.empty()) s += ',';
+    s += name;
+  }
+  return s;
+}
+
+std::string to_csv_row(const TraceRow& row) {
+  std::string s;
+  append_row(s, row);
+  return s;
+}
+
+TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us) {
+  const servo::Servo& s = bus.servo(slot);
+  const servo::ServoSnapshot snap = s.snapshot();
+  const physics::JointReading& in = bus.plant().reading(slot);
+  TraceRow r;
+  r.t_us = t_us;
+  r.bus = bus.config().name;
+  r.id = snap.id;
+  r.status = snap.status;
+  r.position_ddeg = snap.position_ddeg;
+  r.target_ddeg = snap.target_ddeg;
+  r.velocity_ddeg_s = snap.velocity_ddeg_s;
+  r.duty_pct = snap.powered ? in.duty_applied * 100.0 : 0.0;
+  r.current_ma = snap.current_ma;
+  r.voltage_mv = snap.voltage_mv;
+  r.winding_dc = static_cast<std::int32_t>(std::lround(in.winding_temp_c * 10.0));
+  r.case_dc = snap.temperature_dc;
+  r.safe_reason = snap.safe_mode_reason;
+  return r;
+}
+
+TraceRecorder::TraceRecorder(bus::Bus& bus, const std::string& path, double rate_hz)
+    : bus_(bus),
+      writer_(AsyncLineWriter::open_output(path), path != "-", path == "-" ? "stderr" : path),
+      period_us_(rate_hz > 0 ? std::max<TimeUs>(1, std::llround(1e6 / rate_hz)) : 0),
+      next_us_(bus.now_us()) {
+  if (!(rate_hz > 0)) throw std::invalid_argument("trace rate must be positive");
+  writer_.push(trace_csv_header());
+  bus_.add_observer(this);
+}
+
+TraceRecorder::~TraceRecorder() { bus_.remove_observer(this); }
+
+void TraceRecorder::on_physics(const bus::PhysicsEvent& e) {
+  if (e.at_us < next_us_) return;
+  // The next sample is due one period after this one's due time (no drift);
+  // after a gap (every servo off: no periods) one period after this sample.
+  next_us_ += period_us_;
+  if (next_us_ <= e.at_us) next_us_ = e.at_us + period_us_;
+  block_.clear();
+  for (std::size_t slot = 0; slot < bus_.servo_count(); ++slot) {
+    if (slot) block_ += '\n';
+    append_row(block_, sample_servo(bus_, slot, e.at_us));
+  }
+  ++samples_;
+  writer_.push(block_);
+}
+
+}  // namespace lss::observe

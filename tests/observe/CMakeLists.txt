@@ -1,0 +1,6 @@
+# Unit tests of emulator/observe: sniffer lines (formats and the lines a bus
+# produces, in virtual time), the bounded line writer, the trace CSV.
+lss_add_unit_test(observe_format_test SOURCES format_test.cpp LIBS lss_observe)
+lss_add_unit_test(observe_writer_test SOURCES writer_test.cpp LIBS lss_observe)
+lss_add_unit_test(observe_sniffer_test SOURCES sniffer_test.cpp LIBS lss_observe lss_eeprom_store)
+lss_add_unit_test(observe_trace_test SOURCES trace_test.cpp LIBS lss_observe lss_eeprom_store)

@@ -1,0 +1,86 @@
+// AsyncLineWriter: lines reach the fd in order without waiting for the
+// destructor (a crashed run keeps them); a reader that stops reading makes
+// push() drop and count lines, never block.
+#include "emulator/observe/line_writer.hpp"
+
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+using lss::observe::AsyncLineWriter;
+
+namespace {
+
+std::string temp_path(const std::string& stem) {
+  std::random_device rd;
+  return (std::filesystem::temp_directory_path() / (stem + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd())))
+      .string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(AsyncLineWriter, LinesAreInTheFileOnceFlushedWhileTheWriterLives) {
+  const std::string path = temp_path("lss-writer");
+  {
+    AsyncLineWriter w(AsyncLineWriter::open_output(path), true, path);
+    EXPECT_TRUE(w.push("a,b"));
+    EXPECT_TRUE(w.push("c,d"));
+    w.flush();
+    EXPECT_EQ(slurp(path), "a,b\nc,d\n") << "on disk before the writer is destroyed";
+    EXPECT_EQ(w.written(), 2u);
+    EXPECT_EQ(w.dropped(), 0u);
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(AsyncLineWriter, AnUnwritablePathIsReportedWithThePath) {
+  try {
+    AsyncLineWriter::open_output("/nonexistent-dir/x.csv");
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent-dir/x.csv: No such file or directory");
+  }
+}
+
+TEST(AsyncLineWriter, AStalledReaderDropsAndCountsInsteadOfBlocking) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::uint64_t accepted = 0, refused = 0;
+  {
+    AsyncLineWriter w(fds[1], true, "pipe", 4096);
+    const std::string line(99, 'x');
+    // Far more than the pipe (64 KiB) and the queue (4 KiB) hold: nobody reads yet.
+    for (int i = 0; i < 20'000; ++i) (w.push(std::to_string(i % 10) + line) ? accepted : refused)++;
+    EXPECT_GT(refused, 0u);
+    EXPECT_EQ(w.dropped(), refused);
+    // Now read everything accepted: each line whole, in the order pushed.
+    std::string got;
+    char buf[65536];
+    std::uint64_t lines = 0;
+    while (lines < accepted) {
+      const ssize_t n = ::read(fds[0], buf, sizeof buf);
+      ASSERT_GT(n, 0);
+      got.append(buf, static_cast<std::size_t>(n));
+      lines = static_cast<std::uint64_t>(std::count(got.begin(), got.end(), '\n'));
+    }
+    w.flush();
+    EXPECT_EQ(w.written(), accepted);
+    std::istringstream in(got);
+    std::string l;
+    while (std::getline(in, l)) EXPECT_EQ(l.size(), 100u);
+  }
+  ::close(fds[0]);
+}
