@@ -141,7 +141,13 @@ struct Bus::Impl {
   Environment env;
   Rng rng;
   std::vector<Slot> slots;
-  std::vector<BusObserver*> observers;
+  struct ObserverEntry {
+    BusObserver* observer;  ///< null: removed while notifying (erased after)
+    EventMask events;
+  };
+  std::vector<ObserverEntry> observers;
+  EventMask wanted = 0;  ///< union of what the observers want: events nobody wants are not built
+  int notifying = 0;
   OutputSink sink;
 
   Ns now = 0;
@@ -218,6 +224,33 @@ struct Bus::Impl {
   }
 
   bool fast() const { return config.timing == Timing::Fast; }
+  bool wants(EventMask kinds) const { return (wanted & kinds) != 0; }
+
+  /// Calls `f` on every observer that wants `kind`. Observers may add or
+  /// remove observers from inside (removed ones are skipped, erased after).
+  template <class F>
+  void notify(EventMask kind, F&& f) {
+    ++notifying;
+    for (std::size_t k = 0; k < observers.size(); ++k)
+      if (observers[k].observer && (observers[k].events & kind)) f(observers[k].observer);
+    if (--notifying == 0) std::erase_if(observers, [](const ObserverEntry& e) { return !e.observer; });
+  }
+
+  void add_observer(BusObserver* o) {
+    for (const auto& e : observers)
+      if (e.observer == o) return;
+    observers.push_back({o, o->events()});
+    wanted |= o->events();
+  }
+
+  void remove_observer(BusObserver* o) {
+    wanted = 0;
+    for (auto& e : observers) {
+      if (e.observer == o) e.observer = nullptr;
+      if (e.observer) wanted |= e.events;
+    }
+    if (notifying == 0) std::erase_if(observers, [](const ObserverEntry& e) { return !e.observer; });
+  }
   TimeUs now_us() const { return to_us_ceil(now); }
 
   bool any_powered() const {
@@ -249,9 +282,9 @@ struct Bus::Impl {
   }
 
   void announce_power(std::size_t i, bool on) {
-    if (observers.empty()) return;
+    if (!wants(kPowerEvents)) return;
     const PowerEvent e{i, slots[i].servo->session_id(), on, now_us()};
-    for (auto* o : observers) o->on_power(e);
+    notify(kPowerEvents, [&](BusObserver* o) { o->on_power(e); });
   }
 
   // ---- host → servos -----------------------------------------------------
@@ -272,7 +305,9 @@ struct Bus::Impl {
   void arrive(const HostByte& hb) {
     ++counters.bytes_in;
     host_baud = hb.baud;
-    for (auto* o : observers) o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), to_us_ceil(hb.at));
+    notify(kByteEvents, [&](BusObserver* o) {
+      o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), to_us_ceil(hb.at));
+    });
     // Servos listening at another baud sample garbage: their parsers lose sync.
     for (auto& [baud, parser] : parsers)
       if (baud != hb.baud) parser.reset();
@@ -282,7 +317,7 @@ struct Bus::Impl {
     const std::uint64_t garbage = parser.stats().garbage_bytes - garbage_before;
     counters.garbage_bytes += garbage;
     const bool line_end = hb.byte == '\r' || hb.byte == '\n';
-    if (!observers.empty()) track_raw(hb, garbage, frame.has_value());
+    if (wants(kFrameEvents | kGarbageEvents)) track_raw(hb, garbage, frame.has_value());
     if (frame) {
       if (line_open) {
         line_earlier_frames_end = std::max(line_earlier_frames_end, line_this_frame_end);
@@ -291,7 +326,7 @@ struct Bus::Impl {
       }
       line_this_frame_end = 0;
       deliver(*frame, hb.baud);
-      if (!line_end && !observers.empty()) host_raw += static_cast<char>(hb.byte);
+      if (!line_end && wants(kFrameEvents)) host_raw += static_cast<char>(hb.byte);
       line_open = !line_end;
     } else if (line_end) {
       line_open = false;
@@ -320,14 +355,14 @@ struct Bus::Impl {
     if (garbage_run > 0 && (garbage == 0 || host_rx.empty())) {
       const GarbageEvent e{garbage_run, garbage_run_us};
       garbage_run = 0;
-      for (auto* o : observers) o->on_garbage(e);
+      notify(kGarbageEvents, [&](BusObserver* o) { o->on_garbage(e); });
     }
   }
 
   void deliver(const protocol::Frame& frame, std::uint32_t baud) {
     ++counters.frames_in;
     const TimeUs t = now_us();
-    if (!observers.empty()) announce_frame(frame, baud, t);
+    if (wants(kFrameEvents)) announce_frame(frame, baud, t);
     for (std::size_t i = 0; i < slots.size(); ++i) {
       Slot& s = slots[i];
       if (!s.powered) continue;
@@ -361,7 +396,7 @@ struct Bus::Impl {
 
   void announce_frame(const protocol::Frame& frame, std::uint32_t baud, TimeUs t) {
     const FrameEvent e{frame, baud, t, host_raw};
-    for (auto* o : observers) o->on_frame(e);
+    notify(kFrameEvents, [&](BusObserver* o) { o->on_frame(e); });
     host_raw.clear();
   }
 
@@ -372,7 +407,7 @@ struct Bus::Impl {
     if (!s.powered || reply.size == 0) return;
     std::string text(reply.view());
     Ns ready = std::max(now, to_ns(ready_us));
-    const bool observed = !observers.empty();
+    const bool observed = wants(kReplyEvents);
     if (observed) applied.clear();
     for (auto& f : faults) {
       if (!targets(f, i)) continue;
@@ -447,7 +482,7 @@ struct Bus::Impl {
     e.query_end_us = now_us();
     e.faults = applied;
     e.dropped = start == kNeverNs;
-    for (auto* o : observers) o->on_reply(e);
+    notify(kReplyEvents, [&](BusObserver* o) { o->on_reply(e); });
   }
 
   /// Flips `n` distinct bits of `text` (all of them if it has fewer).
@@ -503,11 +538,13 @@ struct Bus::Impl {
         ++counters.replies_corrupted;
       }
     }
-    if (observers.empty()) return;
+    if (!wants(kCollisionEvents)) return;
     const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
-    const auto id_of = [this](const Tx& x) { return x.source >= 0 ? int{slots[static_cast<std::size_t>(x.source)].servo->session_id()} : -1; };
+    const auto id_of = [this](const Tx& x) {
+      return x.source >= 0 ? int{slots[static_cast<std::size_t>(x.source)].servo->session_id()} : -1;
+    };
     const CollisionEvent e{slot_of(a), slot_of(b), id_of(a), id_of(b), to_us_ceil(at)};
-    for (auto* o : observers) o->on_collision(e);
+    notify(kCollisionEvents, [&](BusObserver* o) { o->on_collision(e); });
   }
 
   void emit(std::uint8_t byte, TimeUs at_us) {
@@ -519,7 +556,7 @@ struct Bus::Impl {
 
   void flush() {
     if (out_run.empty()) return;
-    for (auto* o : observers) o->on_bytes(Direction::ServosToHost, out_run, out_run_us);
+    notify(kByteEvents, [&](BusObserver* o) { o->on_bytes(Direction::ServosToHost, out_run, out_run_us); });
     if (sink) sink(out_run, out_run_us);
     out_run.clear();
   }
@@ -564,9 +601,9 @@ struct Bus::Impl {
   }
 
   void announce_fault(const ActiveFault& f, FaultChange change) {
-    if (observers.empty()) return;
+    if (!wants(kFaultEvents)) return;
     const FaultEvent e{f, change, now_us()};
-    for (auto* o : observers) o->on_fault(e);
+    notify(kFaultEvents, [&](BusObserver* o) { o->on_fault(e); });
   }
 
   bool remove_fault(std::string_view id, FaultChange change = FaultChange::Removed) {
@@ -659,16 +696,16 @@ struct Bus::Impl {
     slots[i].last_tick_us = now_us();
     const bool was_booting = sv.power_state() == servo::PowerState::Booting;
     sv.tick(now_us());
-    if (!observers.empty() && was_booting && sv.power_state() != servo::PowerState::Booting) {
+    if (was_booting && wants(kBootEvents) && sv.power_state() != servo::PowerState::Booting) {
       const BootEvent e{i, sv.session_id(), sv.power_state() == servo::PowerState::Rc, now_us()};
-      for (auto* o : observers) o->on_boot(e);
+      notify(kBootEvents, [&](BusObserver* o) { o->on_boot(e); });
     }
   }
 
   void run_physics() {
     const TimeUs t = now_us();
     const double period_s = static_cast<double>(plant->period_us()) * 1e-6;
-    const bool observed = !observers.empty();
+    const bool observed = wants(kSafeModeEvents);
     for (std::size_t i = 0; i < slots.size(); ++i) {
       if (!slots[i].powered) continue;
       servo::Servo& sv = *slots[i].servo;
@@ -676,13 +713,13 @@ struct Bus::Impl {
       plant->command(i, sv.control(plant->reading(i), t, period_s));
       if (observed && safe_before == 0 && sv.safe_mode_reason() != 0) {
         const SafeModeEvent e{i, sv.session_id(), sv.safe_mode_reason(), t};
-        for (auto* o : observers) o->on_safe_mode(e);
+        notify(kSafeModeEvents, [&](BusObserver* o) { o->on_safe_mode(e); });
       }
     }
     // Samplers read every servo and the plant between periods, before the next step starts.
-    if (observed) {
+    if (wants(kPhysicsEvents)) {
       const PhysicsEvent e{t};
-      for (auto* o : observers) o->on_physics(e);
+      notify(kPhysicsEvents, [&](BusObserver* o) { o->on_physics(e); });
     }
     plant->step();
     next_physics += to_ns(plant->period_us());
@@ -822,10 +859,9 @@ std::vector<ActiveFault> Bus::faults() const {
 }
 
 void Bus::add_observer(BusObserver* observer) {
-  if (observer && std::find(impl_->observers.begin(), impl_->observers.end(), observer) == impl_->observers.end())
-    impl_->observers.push_back(observer);
+  if (observer) impl_->add_observer(observer);
 }
 
-void Bus::remove_observer(BusObserver* observer) { std::erase(impl_->observers, observer); }
+void Bus::remove_observer(BusObserver* observer) { impl_->remove_observer(observer); }
 
 }  // namespace lss::bus

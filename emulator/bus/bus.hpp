@@ -92,13 +92,30 @@ enum class Direction : std::uint8_t {
   ServosToHost,  ///< the shared servo TX line, the host's RX
 };
 
+/// Kinds of bus events, as bits: what an observer wants (BusObserver::events).
+using EventMask = std::uint16_t;
+inline constexpr EventMask kByteEvents = 1u << 0;
+inline constexpr EventMask kFrameEvents = 1u << 1;
+inline constexpr EventMask kReplyEvents = 1u << 2;
+inline constexpr EventMask kCollisionEvents = 1u << 3;
+inline constexpr EventMask kGarbageEvents = 1u << 4;
+inline constexpr EventMask kPowerEvents = 1u << 5;
+inline constexpr EventMask kBootEvents = 1u << 6;
+inline constexpr EventMask kSafeModeEvents = 1u << 7;
+inline constexpr EventMask kFaultEvents = 1u << 8;
+inline constexpr EventMask kPhysicsEvents = 1u << 9;
+inline constexpr EventMask kAllEvents = 0x3ff;
+
 /// A tap on the bus (sniffer, trace, logs, record/replay, the control
 /// layer). Every hook has an empty default and is called on the bus's thread,
-/// at the virtual time of what it reports (events.hpp). With no observer
-/// registered the bus builds no event and does no extra work.
+/// at the virtual time of what it reports (events.hpp). The bus builds only
+/// the events some registered observer wants: with none registered it does
+/// no extra work. Observers may add or remove observers from inside a hook.
 class BusObserver {
  public:
   virtual ~BusObserver() = default;
+  /// The kinds this observer wants, read once by Bus::add_observer.
+  virtual EventMask events() const { return kAllEvents; }
   /// Bytes at the virtual time they finished on their line (what the host
   /// receives, collisions and faults included, for ServosToHost).
   virtual void on_bytes(Direction /*dir*/, std::span<const std::uint8_t> /*bytes*/, TimeUs /*at_us*/) {}

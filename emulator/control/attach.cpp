@@ -18,6 +18,24 @@ namespace lss::control {
 
 namespace {
 
+/// Logs a fault's expiry when the bus announces it (the bus ends it at its exact virtual time).
+class ExpiryLog final : public bus::BusObserver {
+ public:
+  ExpiryLog(bus::Bus& bus, std::string name) : bus_(bus), name_(std::move(name)) { bus_.add_observer(this); }
+  ~ExpiryLog() override { bus_.remove_observer(this); }
+  ExpiryLog(const ExpiryLog&) = delete;
+  ExpiryLog& operator=(const ExpiryLog&) = delete;
+  bus::EventMask events() const override { return bus::kFaultEvents; }
+  void on_fault(const bus::FaultEvent& e) override {
+    if (e.change == bus::FaultChange::Expired)
+      control_logger()->info("[{}] fault {} expired at {} us (its duration ended)", name_, e.fault.id, e.at_us);
+  }
+
+ private:
+  bus::Bus& bus_;
+  std::string name_;
+};
+
 /// Everything attach creates; kept alive by the shutdown hook until the App goes.
 struct Attached {
   std::vector<std::unique_ptr<BusTarget>> targets;
@@ -26,33 +44,8 @@ struct Attached {
   std::unique_ptr<ControlServer> server;
   std::unique_ptr<Scenario> scenario;
   std::unique_ptr<ScenarioTimer> timer;
-  // Expiry of faults with a duration happens inside the bus; a slow poll logs it.
-  std::unique_ptr<io::asio::steady_timer> expiry_timer;
-  std::vector<std::map<std::string, TimeUs>> expiring;  ///< per bus: fault id → expires_us
-  bool stopped = false;
+  std::vector<std::unique_ptr<ExpiryLog>> expiry_logs;  ///< per bus
 };
-
-constexpr auto kExpiryPoll = std::chrono::milliseconds(100);
-
-void watch_expiry(const std::shared_ptr<Attached>& c) {
-  if (c->stopped) return;
-  for (std::size_t b = 0; b < c->targets.size(); ++b) {
-    ControlTarget& t = *c->targets[b];
-    auto& known = c->expiring[b];
-    const TimeUs now = t.sync_now_us();
-    std::map<std::string, TimeUs> current;
-    for (const auto& f : t.faults())
-      if (f.expires_us) current[f.id] = *f.expires_us;
-    for (const auto& [id, expires] : known)
-      if (!current.count(id) && expires <= now)
-        control_logger()->info("[{}] fault {} expired at {} us (its duration ended)", t.name(), id, expires);
-    known = std::move(current);
-  }
-  c->expiry_timer->expires_after(kExpiryPoll);
-  c->expiry_timer->async_wait([c](const boost::system::error_code& ec) {
-    if (!ec) watch_expiry(c);
-  });
-}
 
 }  // namespace
 
@@ -102,13 +95,11 @@ void attach(daemon::App& app) {
     control_logger()->info("control API listening on {}", c->server->url());
   }
   if (c->timer) c->timer->start();
-  c->expiring.resize(c->targets.size());
-  c->expiry_timer = std::make_unique<io::asio::steady_timer>(app.io());
-  watch_expiry(c);
+  for (std::size_t i = 0; i < app.bus_count(); ++i)
+    c->expiry_logs.push_back(std::make_unique<ExpiryLog>(app.bus(i), c->targets[i]->name()));
 
   app.on_shutdown([c] {
-    c->stopped = true;
-    c->expiry_timer->cancel();
+    c->expiry_logs.clear();
     if (c->timer) c->timer->stop();
     if (c->server) c->server->stop();
   });

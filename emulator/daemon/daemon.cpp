@@ -19,6 +19,7 @@
 
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/daemon/driver.hpp"
+#include "emulator/daemon/event_log.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/write_behind_store.hpp"
 #include "emulator/io/pty.hpp"
@@ -53,28 +54,6 @@ class InitialValuesStore final : public servo::EepromStore {
   std::map<std::uint32_t, servo::EepromImage> initial_;
 };
 
-std::string ids_text(const std::vector<std::uint8_t>& ids) {
-  std::string s;
-  for (std::size_t i = 0; i < ids.size();) {
-    std::size_t j = i;
-    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
-    if (!s.empty()) s += ",";
-    s += std::to_string(ids[i]);
-    if (j > i) s += "-" + std::to_string(ids[j]);
-    i = j + 1;
-  }
-  return s;
-}
-
-const char* safe_reason_text(std::int32_t r) {
-  switch (r) {
-    case 1: return "current limit";
-    case 2: return "input voltage out of range";
-    case 3: return "temperature limit";
-    default: return "unknown";
-  }
-}
-
 /// One bus and everything around it.
 struct BusRuntime {
   BusOptions options;
@@ -85,12 +64,7 @@ struct BusRuntime {
   std::unique_ptr<BusDriver> driver;
   std::unique_ptr<io::PtyEndpoint> pty;
   std::unique_ptr<io::TcpEndpoint> tcp;
-  // Log state: what each slot was at the last look.
-  std::vector<servo::PowerState> last_power;
-  std::vector<std::int32_t> last_safe;
-  TimeUs next_power_look_us = 0;
-  TimeUs next_safe_look_us = 0;
-  std::size_t next_safe_slot = 0;
+  std::unique_ptr<EventLog> event_log;  ///< boots, safe mode: logged as the bus announces them
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
 };
 
@@ -190,12 +164,11 @@ class Daemon final : public App {
     rt->bus = std::make_unique<bus::Bus>(bc, std::move(plant), *rt->store, 0);
     rt->bus->set_supply_mv(bo.supply_mv, 0);
     rt->bus->set_ambient_dc(bo.ambient_dc, 0);
-    rt->last_power.assign(bo.servos.size(), servo::PowerState::Off);
-    rt->last_safe.assign(bo.servos.size(), 0);
+    rt->event_log = std::make_unique<EventLog>(*rt->bus, subsystem_logger("servo"));
 
     rt->driver = std::make_unique<BusDriver>(io_, *rt->bus, start_, subsystem_logger("physics"));
     BusRuntime* raw = rt.get();
-    rt->driver->set_after_advance([this, raw](TimeUs now) { watch_servos(*raw, now); });
+    rt->driver->set_after_advance([raw](TimeUs) { raw->event_log->flush(); });
 
     if (!bo.pty.empty()) {
       try {
@@ -272,39 +245,6 @@ class Daemon final : public App {
             "bus {}: the host's tty is at {} baud but servo ID {} (and any other at {}) listens at {} baud: they "
             "hear garbage and stay silent",
             rt.options.name, host_baud, s.session_id(), sb, sb);
-    }
-  }
-
-  // Logs servos that finished booting and servos that entered safe mode.
-  void watch_servos(BusRuntime& rt, TimeUs now) {
-    if (now >= rt.next_power_look_us) {
-      rt.next_power_look_us = now + 50'000;
-      std::vector<std::uint8_t> booted;
-      for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
-        auto st = rt.bus->servo(slot).power_state();
-        if (st == servo::PowerState::Serial && rt.last_power[slot] != servo::PowerState::Serial)
-          booted.push_back(rt.bus->servo(slot).session_id());
-        rt.last_power[slot] = st;
-      }
-      if (!booted.empty()) {
-        std::sort(booted.begin(), booted.end());
-        subsystem_logger("servo")->info("bus {}: {} servo{} booted (ID{} {}), listening", rt.options.name,
-                                        booted.size(), booted.size() == 1 ? "" : "s", booted.size() == 1 ? "" : "s",
-                                        ids_text(booted));
-      }
-    }
-    // Safe mode: one slot per look (a snapshot is not free), every slot within ~250 ms.
-    if (now >= rt.next_safe_look_us && rt.bus->servo_count() > 0) {
-      const std::size_t n = rt.bus->servo_count();
-      rt.next_safe_look_us = now + std::max<TimeUs>(1'000, 250'000 / static_cast<TimeUs>(n));
-      const std::size_t slot = rt.next_safe_slot++ % n;
-      auto snap = rt.bus->servo(slot).snapshot();
-      if (snap.safe_mode_reason != 0 && rt.last_safe[slot] == 0)
-        subsystem_logger("servo")->warn("bus {}: servo ID {} entered safe mode (Q1 = {}: {})", rt.options.name,
-                                        snap.id, snap.safe_mode_reason, safe_reason_text(snap.safe_mode_reason));
-      else if (snap.safe_mode_reason == 0 && rt.last_safe[slot] != 0)
-        subsystem_logger("servo")->info("bus {}: servo ID {} left safe mode", rt.options.name, snap.id);
-      rt.last_safe[slot] = snap.safe_mode_reason;
     }
   }
 

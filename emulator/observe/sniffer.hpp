@@ -36,6 +36,7 @@ class Sniffer final : public bus::BusObserver {
   void unsubscribe(std::uint64_t handle);
   std::size_t subscriber_count() const;
 
+  bus::EventMask events() const override { return bus::kAllEvents & ~(bus::kByteEvents | bus::kPhysicsEvents); }
   void on_frame(const bus::FrameEvent& e) override;
   void on_reply(const bus::ReplyEvent& e) override;
   void on_collision(const bus::CollisionEvent& e) override;

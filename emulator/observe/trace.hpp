@@ -55,6 +55,7 @@ class TraceRecorder final : public bus::BusObserver {
   TraceRecorder(const TraceRecorder&) = delete;
   TraceRecorder& operator=(const TraceRecorder&) = delete;
 
+  bus::EventMask events() const override { return bus::kPhysicsEvents; }
   void on_physics(const bus::PhysicsEvent& e) override;
 
   void flush() { writer_.flush(); }

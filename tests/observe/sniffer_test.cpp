@@ -169,3 +169,30 @@ TEST(SnifferLines, SafeModeEntryWithItsReason) {
   ASSERT_EQ(s.size(), 1u) << "announced once, at the period it tripped";
   EXPECT_NE(s[0].find(R"("id": 5, "reason": 2, "reason_text": "input voltage out of range"})"), std::string::npos) << s[0];
 }
+
+namespace {
+/// Wants only boots; unsubscribes the sniffer from inside its own hook.
+struct BootOnly : bus::BusObserver {
+  int boots = 0, frames = 0;
+  std::function<void()> on_first_boot;
+  bus::EventMask events() const override { return bus::kBootEvents; }
+  void on_boot(const bus::BootEvent&) override {
+    if (boots++ == 0 && on_first_boot) on_first_boot();
+  }
+  void on_frame(const bus::FrameEvent&) override { ++frames; }
+};
+}  // namespace
+
+TEST(BusObservers, GetOnlyTheKindsTheyWantAndMayLeaveFromInsideAHook) {
+  Rig r({5, 6});
+  BootOnly boot;
+  boot.on_first_boot = [&] { r.sniffer->unsubscribe(r.handle); };
+  r.bus->add_observer(&boot);
+  r.send("#5QD\r", kBooted);
+  r.bus->advance_to(kBooted + 5000);
+  EXPECT_EQ(boot.boots, 2) << "both servos' boots, though the sniffer left during the first";
+  EXPECT_EQ(boot.frames, 0) << "frames were not asked for";
+  EXPECT_EQ(r.with(R"("event": "boot")").size(), 1u) << "the sniffer heard the boot that ran as it left, then nothing";
+  EXPECT_EQ(r.with(R"("dir": "host")").size(), 0u);
+  r.bus->remove_observer(&boot);
+}
