@@ -2,8 +2,8 @@
 // helpers. The member functions live by concern in bus.cpp (construction and
 // the public API), host_line.cpp (host → servos: pacing, parsers, delivery),
 // wire.cpp (servos → host: transmissions, collisions, output), fault_effects.cpp
-// (applying faults), power.cpp (power and environment) and scheduler.cpp (the
-// event loop). Virtual time is kept in nanoseconds inside so byte times at high
+// (applying faults), power.cpp (power and environment), scheduler.cpp (the
+// event loop) and observers.cpp (announcing events to observers). Virtual time is kept in nanoseconds inside so byte times at high
 // bauds do not drift; the API speaks microseconds. Nothing here reads a clock.
 #pragma once
 
@@ -134,7 +134,13 @@ struct Bus::Impl {
   Environment env;
   detail::Rng rng;
   std::vector<Slot> slots;
-  std::vector<BusObserver*> observers;
+  struct ObserverEntry {
+    BusObserver* observer;  ///< null: removed while notifying (erased after)
+    EventMask events;
+  };
+  std::vector<ObserverEntry> observers;
+  EventMask wanted = 0;  ///< union of what the observers want: events nobody wants are not built
+  int notifying = 0;
   OutputSink sink;
 
   Ns now = 0;
@@ -154,6 +160,12 @@ struct Bus::Impl {
   std::uint64_t next_tx_seq = 1;
   std::vector<std::uint8_t> out_run;
   TimeUs out_run_us = 0;
+  // observers only (kept while one wants them)
+  std::string host_raw;                ///< host bytes of the frame being parsed, as written
+  std::uint64_t garbage_run = 0;       ///< discarded host bytes not yet announced
+  TimeUs garbage_run_us = 0;
+  const protocol::Frame* frame_delivered = nullptr;  ///< the frame whose replies are being queued
+  std::vector<AppliedFault> applied;   ///< faults that acted on the reply being queued
   // physics
   Ns next_physics = 0;
   // faults
@@ -172,6 +184,31 @@ struct Bus::Impl {
       if (s.powered) return true;
     return false;
   }
+
+  // ---- observers.cpp ----
+  bool wants(EventMask kinds) const { return (wanted & kinds) != 0; }
+  /// Calls `f` on every observer that wants `kind`. Observers may add or
+  /// remove observers from inside (removed ones are skipped, erased after).
+  template <class F>
+  void notify(EventMask kind, F&& f) {
+    ++notifying;
+    for (std::size_t k = 0; k < observers.size(); ++k)
+      if (observers[k].observer && (observers[k].events & kind)) f(observers[k].observer);
+    if (--notifying == 0) std::erase_if(observers, [](const ObserverEntry& e) { return !e.observer; });
+  }
+  void add_observer(BusObserver* o);
+  void remove_observer(BusObserver* o);
+  /// Keeps the host bytes of the frame being parsed (its `raw`) and announces
+  /// runs of discarded bytes when they end. `garbage`: bytes this byte discarded.
+  void track_raw(const HostByte& hb, std::uint64_t garbage, bool frame_done);
+  void announce_frame(const protocol::Frame& frame, std::uint32_t baud, TimeUs t);
+  /// A reply queued (start on the wire known) or dropped (start kNeverNs).
+  void announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ns start);
+  void announce_collision(const Tx& a, const Tx& b, Ns at);
+  void announce_power(std::size_t i, bool on);
+  void announce_fault(const ActiveFault& f, FaultChange change);
+  /// A servo's timers; observers hear of a boot that ends here.
+  void tick(std::size_t i);
 
   // ---- power.cpp ----
   void set_power(std::size_t i, bool on);
@@ -200,7 +237,7 @@ struct Bus::Impl {
   static bool targets(const FaultRec& f, std::size_t slot);
   std::vector<std::size_t> slots_of_id(std::uint8_t id) const;
   ActiveFault add_fault(const FaultSpec& spec);
-  bool remove_fault(std::string_view id);
+  bool remove_fault(std::string_view id, FaultChange change = FaultChange::Removed);
   /// Recomputes the steady effects (physics and encoder) of every fault on these slots.
   void reapply(const std::vector<std::size_t>& affected);
   void emit_noise(FaultRec& f);
