@@ -7,6 +7,7 @@ add_library(lss_control STATIC
   actions.cpp
   api.cpp
   server.cpp
+  auth.cpp
   scenario.cpp
   ctl.cpp
 )

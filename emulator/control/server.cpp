@@ -13,6 +13,7 @@
 #include <boost/beast/http.hpp>
 
 #include "emulator/control/actions.hpp"
+#include "emulator/control/auth.hpp"
 
 namespace lss::control {
 
@@ -102,18 +103,27 @@ class Session : public std::enable_shared_from_this<Session> {
       return;
     }
     const auto& req = parser_->get();
+    const std::string& token = server_->options.token;
+    const auto authorization = req[http::field::authorization];
+    if (!token.empty() && !bearer_authorized(std::string_view(authorization.data(), authorization.size()), token)) {
+      respond(401, Json{{"error", "this control API needs a token: Authorization: Bearer <token>"}}, {}, req.version(),
+              req.keep_alive(), true);
+      return;
+    }
     ApiResponse r = server_->api.handle(std::string_view(req.method_string().data(), req.method_string().size()),
                                         std::string_view(req.target().data(), req.target().size()), req.body());
     respond(r.status, r.body, r.allow, req.version(), req.keep_alive());
   }
 
-  void respond(unsigned status, const Json& body, const std::string& allow, unsigned version, bool keep_alive) {
+  void respond(unsigned status, const Json& body, const std::string& allow, unsigned version, bool keep_alive,
+               bool challenge = false) {
     res_ = {};
     res_.version(version);
     res_.result(static_cast<http::status>(status));
     res_.set(http::field::server, "lss-emu");
     res_.set(http::field::content_type, "application/json");
     if (!allow.empty()) res_.set(http::field::allow, allow);
+    if (challenge) res_.set(http::field::www_authenticate, "Bearer");
     res_.keep_alive(keep_alive && !server_->stopped);
     res_.body() = dump(body) + "\n";
     res_.prepare_payload();

@@ -23,6 +23,7 @@ struct ServerOptions {
   std::size_t max_body_bytes = 64 * 1024; ///< larger requests get 413
   std::size_t max_connections = 64;       ///< further connections are closed at once
   std::uint32_t request_timeout_ms = 30000;  ///< idle/slow clients are dropped after this
+  std::string token;                      ///< non-empty: every request needs `Authorization: Bearer <token>` (else 401)
 };
 
 /// Parses "HOST:PORT" ("127.0.0.1:0", "[::1]:8080", "localhost:0"). Throws std::invalid_argument.
