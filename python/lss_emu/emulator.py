@@ -178,8 +178,10 @@ class Emulator(ControlClient):
             status = self.proc.wait(0.5 if line is None else 5.0)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            self.proc.wait()
+            self.returncode = self.proc.wait()
             status = None
+        else:
+            self.returncode = status  # stop() has nothing left to do
         log = self.log()
         self._cleanup()
         if status is None:

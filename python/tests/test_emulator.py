@@ -62,10 +62,12 @@ def test_an_unknown_keyword_is_a_type_error_with_the_daemon_line():
 
 
 def test_a_bad_value_raises_with_the_daemon_line():
+    emu = Emulator(servos="1", baud=1234)
     with pytest.raises(StartError) as e:
-        Emulator(servos="1", baud=1234).start()
+        emu.start()
     assert "lss-emu: error: --baud = 1234: unsupported baud" in str(e.value)
     assert not isinstance(e.value, TypeError)
+    assert emu.stop() == 2  # nothing left to stop: no second error
 
 
 def test_a_daemon_that_exits_at_start_raises_with_its_line(tmp_path):
