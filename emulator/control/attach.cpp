@@ -13,6 +13,7 @@
 #include "emulator/control/bus_target.hpp"
 #include "emulator/control/scenario.hpp"
 #include "emulator/control/server.hpp"
+#include "emulator/io/host_port.hpp"
 
 namespace lss::control {
 
@@ -90,7 +91,7 @@ void attach(daemon::App& app) {
   }
 
   if (!opts.control.empty()) {
-    auto [host, port] = parse_host_port(opts.control);
+    auto [host, port] = io::parse_host_port(opts.control);  // checked by daemon::finalize
     ServerOptions so;
     so.host = host;
     so.port = port;

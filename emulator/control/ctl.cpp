@@ -14,6 +14,7 @@
 
 #include "emulator/control/json.hpp"
 #include "emulator/control/server.hpp"
+#include "emulator/io/host_port.hpp"
 
 namespace lss::control {
 namespace {
@@ -105,7 +106,13 @@ HttpReply http_request(const std::string& url, const std::string& method, const 
                        const std::string& body, std::uint32_t timeout_ms) {
   std::string hostport = strip_url(url);
   if (hostport.find('/') != std::string::npos) throw std::runtime_error("control URL must be http://HOST:PORT, got '" + url + "'");
-  auto [host, port] = parse_host_port(hostport);
+  io::HostPort hp;
+  try {
+    hp = io::parse_host_port(hostport);
+  } catch (const io::HostPortError& e) {
+    throw std::runtime_error("control URL '" + url + "': " + e.what());
+  }
+  const auto& [host, port] = hp;
   boost::asio::io_context io;
   tcp::resolver resolver(io);
   beast::tcp_stream stream(io);

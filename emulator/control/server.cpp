@@ -21,26 +21,6 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
 
-std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text) {
-  auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon + 1 >= text.size())
-    throw std::invalid_argument("expected HOST:PORT, got '" + escape_for_log(text) + "'");
-  std::string host = text.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  if (host.empty()) throw std::invalid_argument("missing host in '" + escape_for_log(text) + "'");
-  std::string port_text = text.substr(colon + 1);
-  unsigned long port = 0;
-  try {
-    std::size_t used = 0;
-    port = std::stoul(port_text, &used);
-    if (used != port_text.size()) throw std::invalid_argument("");
-  } catch (const std::exception&) {
-    throw std::invalid_argument("bad port in '" + escape_for_log(text) + "'");
-  }
-  if (port > 65535) throw std::invalid_argument("port out of range in '" + escape_for_log(text) + "'");
-  return {host, static_cast<std::uint16_t>(port)};
-}
-
 class Session;
 
 struct ControlServer::Impl : std::enable_shared_from_this<ControlServer::Impl> {

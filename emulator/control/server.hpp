@@ -25,9 +25,6 @@ struct ServerOptions {
   std::uint32_t request_timeout_ms = 30000;  ///< idle/slow clients are dropped after this
 };
 
-/// Parses "HOST:PORT" ("127.0.0.1:0", "[::1]:8080", "localhost:0"). Throws std::invalid_argument.
-std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text);
-
 class Session;
 
 /// The HTTP server of one daemon (serves every bus of its Api).

@@ -1,7 +1,7 @@
 # emulator/daemon: options (CLI11 + TOML), logging, wiring, signals; the lss-emu executable.
 add_library(lss_daemon_options STATIC options.cpp)
 target_include_directories(lss_daemon_options PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_daemon_options PUBLIC CLI11::CLI11 PkgConfig::TOMLPP Boost::headers)
+target_link_libraries(lss_daemon_options PUBLIC lss_io lss_protocol CLI11::CLI11 PkgConfig::TOMLPP Boost::headers)
 
 # EEPROM images persisted on a writer thread (unit-tested on its own).
 add_library(lss_write_behind_store STATIC write_behind_store.cpp)

@@ -159,7 +159,7 @@ class Daemon final : public App {
     bus::BusConfig bc;
     bc.name = bo.name;
     bc.baud = bo.baud;
-    bc.timing = options_.timing == TimingMode::Fast ? bus::Timing::Fast : bus::Timing::Real;
+    bc.timing = options_.timing;
     bc.boot_delay_us = static_cast<TimeUs>(options_.boot_delay_s * 1e6 + 0.5);
     bc.seed = options_.seed;
     std::map<std::uint32_t, servo::EepromImage> initial;
@@ -227,7 +227,7 @@ class Daemon final : public App {
                                     rt->tcp->local_address(), bo.baud);
     }
     bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
-                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == TimingMode::Fast ? "fast" : "real",
+                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
                   options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
     buses_.push_back(std::move(rt));
   }

@@ -1,33 +1,43 @@
 // Options: defaults → TOML file → command line, then one validation pass.
-// Every message has the shape "<where> <key> = <value>: <problem>" so a user
-// sees at once which setting is wrong.
+// Every option is ONE row of kOptions below: its TOML key (the command-line
+// name is the key with '-' for '_'), where it may be given, its --help text and
+// default, and the function that checks and stores a value. The CLI11 binding,
+// the TOML loader, the key lists of "unknown key" messages and --help all walk
+// that table. Every message has the shape "<where> = <value>: <problem>", where
+// <where> is what the user wrote: "--tcp", or "c.toml: bus[1].tcp".
+//
+// Adding an option: add a field to Options or BusOptions (options.hpp) and one
+// row to kOptions (bus rows set `bus`, the others `top`); read the field where
+// it is used. Nothing else lists options.
 #include "emulator/daemon/options.hpp"
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <set>
+#include <span>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
-#include "emulator/io/asio.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
+#include "protocol/command.hpp"
 
 namespace lss::daemon {
 namespace {
 
-constexpr auto& kBauds = protocol::kSupportedBauds;
 constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
-// The firmware's EEPROM keys: initial values must use them.
-constexpr auto& kEepromKeys = servo::key::kAll;
+// The file's key of the [[bus]] tables (structure, not an option).
+constexpr std::string_view kBusArrayKey = "bus";
 
 [[noreturn]] void fail(std::string_view where, std::string_view value, std::string_view problem) {
   std::string msg(where);
@@ -68,54 +78,18 @@ std::string normalize_key(std::string_view k) {
   return s;
 }
 
-// --- value checkers shared by the CLI and the file --------------------------------------------
-
-std::uint32_t check_baud(std::int64_t v, std::string_view where, std::string_view text) {
-  if (v < 0 || v > 10'000'000 || !supported_baud(static_cast<std::uint32_t>(v)))
-    fail(where, text, "unsupported baud (supported: " + supported_bauds_text() + ")");
-  return static_cast<std::uint32_t>(v);
+template <class List>
+std::string join(const List& items, std::string_view sep = ", ") {
+  std::string s;
+  for (const auto& i : items) {
+    if (!s.empty()) s += sep;
+    if constexpr (std::is_arithmetic_v<std::decay_t<decltype(i)>>)
+      s += std::to_string(i);
+    else
+      s += std::string(i);
+  }
+  return s;
 }
-
-std::string check_model(std::string_view v, std::string_view where) {
-  if (!known_model(v)) fail(where, v, "unknown model (known: LSS-ST1, LSS-HS1, LSS-HT1)");
-  return std::string(v);
-}
-
-TimingMode check_timing(std::string_view v, std::string_view where) {
-  if (v == "real") return TimingMode::Real;
-  if (v == "fast") return TimingMode::Fast;
-  fail(where, v, "expected real or fast");
-}
-
-PhysicsKind check_physics(std::string_view v, std::string_view where) {
-  if (v == "mujoco") return PhysicsKind::Mujoco;
-  if (v == "kinematic") return PhysicsKind::Kinematic;
-  fail(where, v, "expected mujoco or kinematic");
-}
-
-std::string check_log_level(std::string_view v, std::string_view where) {
-  if (std::find(kLogLevels.begin(), kLogLevels.end(), v) == kLogLevels.end())
-    fail(where, v, "expected one of trace, debug, info, warn, error, critical, off");
-  return std::string(v);
-}
-
-double check_boot_delay(double v, std::string_view where, std::string_view text) {
-  if (!(v >= 0.0 && v <= 60.0)) fail(where, text, "expected seconds between 0 and 60");
-  return v;
-}
-
-std::int32_t check_range(std::int64_t v, std::int64_t lo, std::int64_t hi, std::string_view where,
-                         std::string_view text, std::string_view unit) {
-  if (v < lo || v > hi)
-    fail(where, text, "expected " + std::to_string(lo) + " to " + std::to_string(hi) + " " + std::string(unit));
-  return static_cast<std::int32_t>(v);
-}
-
-// --- TOML -------------------------------------------------------------------------------------
-
-struct TomlCtx {
-  std::string origin;  // file name for messages
-};
 
 std::string node_text(const toml::node& n) {
   std::ostringstream os;
@@ -130,237 +104,389 @@ std::string node_text(const toml::node& n) {
   return os.str();
 }
 
-std::string where_of(const TomlCtx& c, std::string_view path) { return c.origin + ": " + std::string(path); }
+// --- one value the user gave: on the command line, or in the file ---------------------------
 
-std::string need_string(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (auto s = n.value_exact<std::string>()) return *s;
-  fail(where_of(c, path), node_text(n), "expected a string");
+struct Input {
+  std::string where{};               // "--baud", or "c.toml: bus[0].baud"
+  std::string text{};                // command line: the text after the option
+  const toml::node* node = nullptr;  // file: the value
+  std::string file{};                // file: its name
+  std::string path{};                // file: the key path ("bus[0].load.mass_kg")
+
+  bool from_file() const { return node != nullptr; }
+  std::string shown() const { return node ? node_text(*node) : text; }
+  [[noreturn]] void fail(std::string_view problem) const { daemon::fail(where, shown(), problem); }
+  Origin origin() const { return {where, shown()}; }
+  // A value inside this one (a key of a table, an element of an array).
+  Input child(std::string_view key, const toml::node& n) const { return at(file, path + "." + std::string(key), n); }
+  Input element(std::size_t i, const toml::node& n) const { return at(file, path + "[" + std::to_string(i) + "]", n); }
+
+  static Input at(std::string_view file, std::string path, const toml::node& n) {
+    return Input{std::string(file) + ": " + path, "", &n, std::string(file), std::move(path)};
+  }
+  static Input cli(std::string_view option, std::string_view text) { return Input{std::string(option), std::string(text)}; }
+};
+
+std::string as_string(const Input& in) {
+  if (!in.from_file()) return in.text;
+  if (auto s = in.node->value_exact<std::string>()) return *s;
+  in.fail("expected a string");
 }
 
-std::int64_t need_int(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (auto v = n.value_exact<std::int64_t>()) return *v;
-  fail(where_of(c, path), node_text(n), "expected an integer");
-}
-
-double need_number(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (auto v = n.value_exact<std::int64_t>()) return static_cast<double>(*v);
-  if (auto v = n.value_exact<double>()) {
-    if (!std::isfinite(*v)) fail(where_of(c, path), node_text(n), "expected a finite number");
+std::int64_t as_int(const Input& in) {
+  if (!in.from_file()) {
+    if (auto v = to_int<std::int64_t>(in.text)) return *v;
+  } else if (auto v = in.node->value_exact<std::int64_t>()) {
     return *v;
   }
-  fail(where_of(c, path), node_text(n), "expected a number");
+  in.fail("expected an integer");
 }
 
-bool need_bool(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (auto v = n.value_exact<bool>()) return *v;
-  fail(where_of(c, path), node_text(n), "expected true or false");
-}
-
-const toml::table& need_table(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (const auto* t = n.as_table()) return *t;
-  fail(where_of(c, path), node_text(n), "expected a table");
-}
-
-std::vector<std::uint8_t> need_ids(const TomlCtx& c, const toml::node& n, std::string_view path) {
-  if (auto s = n.value_exact<std::string>()) return parse_id_list(*s, where_of(c, path));
-  if (const auto* arr = n.as_array()) {
-    std::string list;
-    for (const auto& e : *arr) {
-      auto v = e.value_exact<std::int64_t>();
-      if (!v) fail(where_of(c, path), node_text(n), "expected an ID list such as \"0-5,10\" or [0, 1, 2]");
-      if (!list.empty()) list += ",";
-      list += std::to_string(*v);
-    }
-    return parse_id_list(list, where_of(c, path));
+std::uint64_t as_uint64(const Input& in) {
+  std::optional<std::uint64_t> v;
+  if (!in.from_file()) {
+    v = to_int<std::uint64_t>(in.text);
+  } else if (auto i = in.node->value_exact<std::int64_t>(); i && *i >= 0) {
+    v = static_cast<std::uint64_t>(*i);
   }
-  fail(where_of(c, path), node_text(n), "expected an ID list such as \"0-5,10\" or [0, 1, 2]");
+  if (!v) in.fail("expected a non-negative integer");
+  return *v;
 }
 
-LoadOptions parse_load(const TomlCtx& c, const toml::node& n, std::string_view path, LoadOptions base) {
-  const auto& t = need_table(c, n, path);
-  for (const auto& [k, v] : t) {
-    std::string key = normalize_key(k.str());
-    std::string p = std::string(path) + "." + std::string(k.str());
-    auto non_negative = [&](double hi, std::string_view unit) {
-      double x = need_number(c, v, p);
-      if (x < 0 || x > hi) fail(where_of(c, p), node_text(v), "expected 0 to " + node_text(toml::value<double>(hi)) + " " + std::string(unit));
-      return x;
-    };
-    if (key == "inertia_kg_m2") {
-      base.inertia_kg_m2 = non_negative(1.0, "kg·m²");
-    } else if (key == "mass_kg") {
-      base.mass_kg = non_negative(10.0, "kg");
-    } else if (key == "arm_m") {
-      base.arm_m = non_negative(1.0, "m");
-    } else if (key == "friction_nm") {
-      base.friction_nm = non_negative(10.0, "N·m");
+double as_number(const Input& in) {
+  if (!in.from_file()) {
+    if (auto v = to_double(in.text)) return *v;
+    in.fail("expected a number");
+  }
+  if (auto v = in.node->value_exact<std::int64_t>()) return static_cast<double>(*v);
+  if (auto v = in.node->value_exact<double>(); v && std::isfinite(*v)) return *v;
+  in.fail("expected a finite number");
+}
+
+bool as_bool(const Input& in) {
+  if (!in.from_file()) return true;  // a flag
+  if (auto v = in.node->value_exact<bool>()) return *v;
+  in.fail("expected true or false");
+}
+
+const toml::table& as_table(const Input& in) {
+  if (const auto* t = in.node->as_table()) return *t;
+  in.fail("expected a table");
+}
+
+std::int64_t in_range(const Input& in, std::int64_t v, std::int64_t lo, std::int64_t hi, std::string_view unit = "") {
+  if (v < lo || v > hi)
+    in.fail("expected " + std::to_string(lo) + " to " + std::to_string(hi) + (unit.empty() ? "" : " ") +
+            std::string(unit));
+  return v;
+}
+
+template <std::size_t N>
+std::string as_choice(const Input& in, const std::array<std::string_view, N>& choices) {
+  std::string v = as_string(in);
+  if (std::find(choices.begin(), choices.end(), v) == choices.end())
+    in.fail(N == 2 ? "expected " + join(choices, " or ") : "expected one of " + join(choices));
+  return v;
+}
+
+std::vector<std::uint8_t> as_ids(const Input& in) {
+  if (!in.from_file()) return parse_id_list(in.text, in.where);
+  if (auto s = in.node->value_exact<std::string>()) return parse_id_list(*s, in.where);
+  const auto* arr = in.node->as_array();
+  if (!arr) in.fail("expected an ID list such as \"0-5,10\" or [0, 1, 2]");
+  std::vector<std::string> parts;
+  for (const auto& e : *arr) {
+    auto v = e.value_exact<std::int64_t>();
+    if (!v) in.fail("expected an ID list such as \"0-5,10\" or [0, 1, 2]");
+    parts.push_back(std::to_string(*v));
+  }
+  return parse_id_list(join(parts, ","), in.where);
+}
+
+std::string as_model(const Input& in) {
+  std::string v = as_string(in);
+  if (std::find(kModels.begin(), kModels.end(), v) == kModels.end())
+    in.fail("unknown model (known: " + join(kModels) + ")");
+  return v;
+}
+
+// Checked now so the message names where it was written; loopback is checked by finalize.
+std::string as_address(const Input& in) {
+  std::string v = as_string(in);
+  parse_listen_address(v, in.where, true);
+  return v;
+}
+
+// --- the structured values of a file: a horn load, a [[servo]] entry ---------------------------
+
+struct LoadField {
+  std::string_view key;
+  double LoadOptions::*field;
+  double max;
+  std::string_view unit;
+};
+constexpr std::array<LoadField, 4> kLoadFields = {{{"inertia_kg_m2", &LoadOptions::inertia_kg_m2, 1.0, "kg·m²"},
+                                                   {"mass_kg", &LoadOptions::mass_kg, 10.0, "kg"},
+                                                   {"arm_m", &LoadOptions::arm_m, 1.0, "m"},
+                                                   {"friction_nm", &LoadOptions::friction_nm, 10.0, "N·m"}}};
+
+LoadOptions parse_load(const Input& in, LoadOptions base) {
+  for (const auto& [k, v] : as_table(in)) {
+    const std::string key = normalize_key(k.str());
+    const Input e = in.child(k.str(), v);
+    auto f = std::find_if(kLoadFields.begin(), kLoadFields.end(), [&](const LoadField& lf) { return lf.key == key; });
+    if (f != kLoadFields.end()) {
+      double x = as_number(e);
+      if (x < 0 || x > f->max) e.fail("expected 0 to " + node_text(toml::value<double>(f->max)) + " " + std::string(f->unit));
+      base.*(f->field) = x;
     } else if (key == "gravity") {
-      base.gravity = need_bool(c, v, p);
+      base.gravity = as_bool(e);
     } else {
-      fail(where_of(c, p), node_text(v), "unknown key (known: inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity)");
+      std::vector<std::string_view> keys;
+      for (const auto& lf : kLoadFields) keys.push_back(lf.key);
+      keys.push_back("gravity");
+      e.fail("unknown key (known: " + join(keys) + ")");
     }
   }
   return base;
 }
 
-ServoOptions parse_servo(const TomlCtx& c, const toml::table& t, std::string_view path) {
+ServoOptions parse_servo(const Input& in) {
   ServoOptions s;
   bool have_id = false;
-  for (const auto& [k, v] : t) {
-    std::string key = normalize_key(k.str());
-    std::string p = std::string(path) + "." + std::string(k.str());
+  for (const auto& [k, v] : as_table(in)) {
+    const std::string key = normalize_key(k.str());
+    const Input e = in.child(k.str(), v);
     if (key == "id") {
-      s.id = static_cast<std::uint8_t>(check_range(need_int(c, v, p), 0, 253, where_of(c, p), node_text(v), ""));
+      s.id = static_cast<std::uint8_t>(in_range(e, as_int(e), 0, max_bus_id()));
       have_id = true;
     } else if (key == "model") {
-      s.model = check_model(need_string(c, v, p), where_of(c, p));
+      s.model = as_model(e);
     } else if (key == "serial") {
-      s.serial = static_cast<std::uint32_t>(
-          check_range(need_int(c, v, p), 1, 2'000'000'000, where_of(c, p), node_text(v), ""));
+      s.serial = static_cast<std::uint32_t>(in_range(e, as_int(e), 1, 2'000'000'000));
     } else if (key == "eeprom") {
-      for (const auto& [ek, ev] : need_table(c, v, p)) {
-        std::string ep = p + "." + std::string(ek.str());
-        if (!known_eeprom_key(ek.str()))
-          fail(where_of(c, ep), node_text(ev), "unknown EEPROM key (known: " + known_eeprom_keys_text() + ")");
-        s.eeprom[std::string(ek.str())] =
-            check_range(need_int(c, ev, ep), INT32_MIN, INT32_MAX, where_of(c, ep), node_text(ev), "");
+      for (const auto& [ek, ev] : as_table(e)) {
+        const Input ee = e.child(ek.str(), ev);
+        const auto& keys = servo::key::kAll;
+        if (std::find(keys.begin(), keys.end(), ek.str()) == keys.end())
+          ee.fail("unknown EEPROM key (known: " + join(keys) + ")");
+        s.eeprom[std::string(ek.str())] = static_cast<std::int32_t>(in_range(ee, as_int(ee), INT32_MIN, INT32_MAX));
       }
     } else if (key == "load") {
-      s.load = parse_load(c, v, p, LoadOptions{});
+      s.load = parse_load(e, LoadOptions{});
     } else if (key == "joint") {
-      s.joint = need_string(c, v, p);
-      if (s.joint.empty()) fail(where_of(c, p), node_text(v), "a joint name (empty: leave the key out for lss_<id>)");
+      s.joint = as_string(e);
+      if (s.joint.empty()) e.fail("a joint name (empty: leave the key out for lss_<id>)");
     } else {
-      fail(where_of(c, p), node_text(v), "unknown key (known: id, model, serial, eeprom, load, joint)");
+      e.fail("unknown key (known: id, model, serial, eeprom, load, joint)");
     }
   }
-  if (!have_id) fail(where_of(c, std::string(path) + ".id"), "(missing)", "every servo entry needs an id");
+  if (!have_id) fail(in.where + ".id", "(missing)", "every servo entry needs an id");
   return s;
 }
 
-// Applies one bus key; returns false when `key` is not a bus key.
-bool apply_bus_key(const TomlCtx& c, const std::string& key, const toml::node& v, std::string_view p, BusOptions& b,
-                   bool& ids_given) {
-  if (key == "name") {
-    b.name = need_string(c, v, p);
-  } else if (key == "pty") {
-    b.pty = need_string(c, v, p);
-  } else if (key == "tcp") {
-    b.tcp = need_string(c, v, p);
-  } else if (key == "baud") {
-    b.baud = check_baud(need_int(c, v, p), where_of(c, p), node_text(v));
-  } else if (key == "model") {
-    b.model = check_model(need_string(c, v, p), where_of(c, p));
-  } else if (key == "servos") {
-    b.ids = need_ids(c, v, p);
-    ids_given = true;
-  } else if (key == "mjcf") {
-    b.mjcf = need_string(c, v, p);
-  } else if (key == "supply_mv") {
-    b.supply_mv = check_range(need_int(c, v, p), 0, 20000, where_of(c, p), node_text(v), "mV");
-  } else if (key == "ambient_dc") {
-    b.ambient_dc = check_range(need_int(c, v, p), -400, 1000, where_of(c, p), node_text(v), "(0.1 °C)");
-  } else if (key == "load") {
-    b.load = parse_load(c, v, p, b.load);
-  } else if (key == "servo") {
-    const auto* arr = v.as_array();
-    if (!arr) fail(where_of(c, p), node_text(v), "expected [[servo]] tables");
-    std::size_t i = 0;
-    for (const auto& e : *arr) {
-      std::string ep = std::string(p) + "[" + std::to_string(i++) + "]";
-      b.servos.push_back(parse_servo(c, need_table(c, e, ep), ep));
-    }
-  } else {
-    return false;
-  }
-  return true;
+// --- THE table of options ----------------------------------------------------------------------
+
+enum class Place : std::uint8_t { Both, CommandLine, File };
+
+struct OptionDef {
+  std::string_view key;                 // TOML key; on the command line "--" + key with '-' for '_'
+  Place place = Place::Both;
+  std::string_view type_name{};         // --help's value name; empty: a flag (no value)
+  std::string_view help{};
+  std::string (*help_tail)() = nullptr;  // appended to help (lists from other tables), or null
+  std::string_view default_text{};                        // --help's default ...
+  std::string (*default_of)(const Options& d) = nullptr;  // ... or taken from the built-in defaults
+  void (*top)(const Input&, Options&) = nullptr;          // sets an Options field, or
+  void (*bus)(const Input&, BusOptions&) = nullptr;       // a BusOptions field (first bus on the command line)
+};
+
+const OptionDef kOptions[] = {
+    {.key = "config", .place = Place::CommandLine, .type_name = "FILE",
+     .help = "TOML bus description (several buses, per-servo settings)", .default_text = "embedded default",
+     .top = [](const Input& in, Options& o) {
+       o.config_file = in.text;
+       load_config_file(in.text, o);
+     }},
+    {.key = "pty", .type_name = "PATH", .help = "create a pty and symlink it at PATH ('none': no pty)",
+     .default_of = [](const Options& d) { return d.buses[0].pty; },
+     .bus = [](const Input& in, BusOptions& b) {
+       b.pty = as_string(in);
+       if (b.pty == "none") b.pty.clear();
+     }},
+    {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint (port 0 picks one)", .default_text = "off",
+     .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); }},
+    {.key = "control", .type_name = "HOST:PORT", .help = "HTTP/JSON control API (port 0 picks one)",
+     .default_text = "off", .top = [](const Input& in, Options& o) { o.control = as_address(in); }},
+    {.key = "servos", .type_name = "LIST", .help = "IDs on the bus, e.g. 0-5,10 ",
+     .help_tail = [] { return "(IDs 0-" + std::to_string(max_bus_id()) + ")"; },
+     .default_text = "0-5",
+     .bus = [](const Input& in, BusOptions& b) {
+       b.ids = as_ids(in);
+       // On the command line, file entries for IDs no longer on the bus are dropped with the ID.
+       if (!in.from_file())
+         std::erase_if(b.servos, [&](const ServoOptions& s) {
+           return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
+         });
+     }},
+    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(kModels); },
+     .default_of = [](const Options& d) { return d.buses[0].model; },
+     .bus = [](const Input& in, BusOptions& b) {
+       b.model = as_model(in);
+       if (!in.from_file())  // the command line wins over the file's per-servo models too
+         for (auto& s : b.servos) s.model.clear();
+     }},
+    {.key = "baud", .type_name = "N", .help = "bus (factory) baud: ",
+     .help_tail = [] { return join(protocol::kSupportedBauds); },
+     .default_of = [](const Options& d) { return std::to_string(d.buses[0].baud); },
+     .bus = [](const Input& in, BusOptions& b) {
+       auto v = as_int(in);
+       if (v < 0 || v > 10'000'000 || !protocol::is_supported_baud(static_cast<std::uint32_t>(v)))
+         in.fail("unsupported baud (supported: " + join(protocol::kSupportedBauds) + ")");
+       b.baud = static_cast<std::uint32_t>(v);
+     }},
+    {.key = "state_dir", .type_name = "DIR", .help = "where EEPROM files live (one subdirectory per bus)",
+     .default_text = "$XDG_STATE_HOME/lss-emu or ~/.local/state/lss-emu",
+     .top = [](const Input& in, Options& o) { o.state_dir = as_string(in); }},
+    {.key = "boot_delay", .type_name = "SECONDS", .help = "power-on/RESET silence (0 to 60)",
+     .default_of = [](const Options& d) { return node_text(toml::value<double>(d.boot_delay_s)); },
+     .top = [](const Input& in, Options& o) {
+       double v = as_number(in);
+       if (!(v >= 0.0 && v <= 60.0)) in.fail("expected seconds between 0 and 60");
+       o.boot_delay_s = v;
+     }},
+    {.key = "mjcf", .type_name = "FILE", .help = "MuJoCo model; joints named lss_<id> drive servo <id>",
+     .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_string(in); }},
+    {.key = "timing", .type_name = "real|fast", .help = "real, or fast: no baud pacing, no firmware latency",
+     .default_text = "real",
+     .top = [](const Input& in, Options& o) {
+       o.timing = as_choice(in, std::array<std::string_view, 2>{"real", "fast"}) == "fast" ? bus::Timing::Fast
+                                                                                        : bus::Timing::Real;
+     }},
+    {.key = "physics", .type_name = "mujoco|kinematic",
+     .help = "mujoco, or kinematic: ideal joints, no MuJoCo (tests, debugging)", .default_text = "mujoco",
+     .top = [](const Input& in, Options& o) {
+       o.physics = as_choice(in, std::array<std::string_view, 2>{"mujoco", "kinematic"}) == "kinematic"
+                       ? PhysicsKind::Kinematic
+                       : PhysicsKind::Mujoco;
+     }},
+    {.key = "seed", .type_name = "N", .help = "seed of every random choice (faults, noise)",
+     .default_of = [](const Options& d) { return std::to_string(d.seed); },
+     .top = [](const Input& in, Options& o) { o.seed = as_uint64(in); }},
+    {.key = "scenario", .type_name = "FILE", .help = "TOML timeline of faults and environment changes",
+     .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); }},
+    {.key = "allow_remote", .help = "permit non-loopback listen addresses",
+     .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); }},
+    {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
+     .default_of = [](const Options& d) { return d.log_level; },
+     .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
+    {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
+     .top = [](const Input&, Options& o) { o.list_commands = true; }},
+    {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
+       b.name = as_string(in);
+       if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
+             return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+           }))
+         in.fail("expected 1-64 letters, digits, '_' or '-'");
+     }},
+    {.key = "supply_mv", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
+       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), 0, 20000, "mV"));
+     }},
+    {.key = "ambient_dc", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
+       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), -400, 1000, "(0.1 °C)"));
+     }},
+    {.key = "load", .place = Place::File,
+     .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); }},
+    {.key = "servo", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
+       const auto* arr = in.node->as_array();
+       if (!arr) in.fail("expected [[servo]] tables");
+       std::size_t i = 0;
+       for (const auto& e : *arr) b.servos.push_back(parse_servo(in.element(i++, e)));
+     }},
+};
+
+std::string cli_name(const OptionDef& d) {
+  std::string s = "--" + std::string(d.key);
+  std::replace(s.begin(), s.end(), '_', '-');
+  return s;
 }
 
-constexpr std::string_view kBusKeys =
-    "name, pty, tcp, baud, model, servos, mjcf, supply_mv, ambient_dc, load, servo";
-constexpr std::string_view kTopKeys =
-    "control, scenario, state_dir, seed, allow_remote, log_level, timing, boot_delay, physics, bus, and the bus "
-    "keys";
+const OptionDef* find_option(std::string_view key) {
+  for (const auto& d : kOptions)
+    if (d.key == key) return &d;
+  return nullptr;
+}
 
-void check_ids_cover_servo_entries(const TomlCtx& c, std::string_view path, BusOptions& b, bool ids_given) {
-  if (!ids_given && !b.servos.empty()) {
+// The keys a file may use at the top level (bus_keys false) or in a [[bus]] table.
+std::string file_keys_text(bool bus_keys) {
+  std::vector<std::string_view> keys;
+  for (const auto& d : kOptions)
+    if (d.place != Place::CommandLine && (d.bus != nullptr) == bus_keys) keys.push_back(d.key);
+  return join(keys);
+}
+
+// --- the file ----------------------------------------------------------------------------------
+
+// One key of a file's top level (in_bus_table false) or of a [[bus]] table.
+void apply_file_key(const Input& in, std::string_view key, Options& o, BusOptions& b, bool in_bus_table) {
+  const OptionDef* d = find_option(key);
+  if (d && d->place == Place::CommandLine) in.fail("only on the command line (" + cli_name(*d) + ")");
+  if (!d || (d->top && in_bus_table)) {
+    if (in_bus_table) in.fail("unknown key (known: " + file_keys_text(true) + ")");
+    in.fail("unknown key (known: " + file_keys_text(false) + ", " + std::string(kBusArrayKey) +
+            ", and the bus keys: " + file_keys_text(true) + ")");
+  }
+  if (d->top) {
+    d->top(in, o);
+    o.origin[std::string(key)] = in.origin();
+  } else {
+    d->bus(in, b);
+    b.origin[std::string(key)] = in.origin();
+  }
+}
+
+void check_ids_cover_servo_entries(const std::string& file, std::string_view path, BusOptions& b) {
+  if (!b.origin.contains("servos") && !b.servos.empty()) {
     b.ids.clear();
     for (const auto& s : b.servos) b.ids.push_back(s.id);
     std::sort(b.ids.begin(), b.ids.end());
   }
   std::set<std::uint8_t> seen;
+  const std::string where = file + ": " + std::string(path) + "servo.id";
   for (const auto& s : b.servos) {
     if (std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end())
-      fail(where_of(c, std::string(path) + "servo.id"), std::to_string(s.id), "not in this bus's servos list");
-    if (!seen.insert(s.id).second)
-      fail(where_of(c, std::string(path) + "servo.id"), std::to_string(s.id), "two servo entries with this id");
+      fail(where, std::to_string(s.id), "not in this bus's servos list");
+    if (!seen.insert(s.id).second) fail(where, std::to_string(s.id), "two servo entries with this id");
   }
 }
 
-void load_table(const toml::table& root, const TomlCtx& c, Options& opts) {
+void load_table(const toml::table& root, const std::string& file, Options& opts) {
   BusOptions defaults = opts.buses.empty() ? BusOptions{} : opts.buses.front();
   defaults.servos.clear();
-  bool top_ids_given = false;
-  bool top_pty_given = false, top_name_given = false;
   const toml::node* bus_array = nullptr;
-
   for (const auto& [k, v] : root) {
-    std::string key = normalize_key(k.str());
-    std::string p(k.str());
-    if (key == "control") {
-      opts.control = need_string(c, v, p);
-    } else if (key == "scenario") {
-      opts.scenario = need_string(c, v, p);
-    } else if (key == "state_dir") {
-      opts.state_dir = need_string(c, v, p);
-    } else if (key == "seed") {
-      auto s = need_int(c, v, p);
-      if (s < 0) fail(where_of(c, p), node_text(v), "expected a non-negative integer");
-      opts.seed = static_cast<std::uint64_t>(s);
-    } else if (key == "allow_remote") {
-      opts.allow_remote = need_bool(c, v, p);
-    } else if (key == "log_level") {
-      opts.log_level = check_log_level(need_string(c, v, p), where_of(c, p));
-    } else if (key == "timing") {
-      opts.timing = check_timing(need_string(c, v, p), where_of(c, p));
-    } else if (key == "boot_delay") {
-      opts.boot_delay_s = check_boot_delay(need_number(c, v, p), where_of(c, p), node_text(v));
-    } else if (key == "physics") {
-      opts.physics = check_physics(need_string(c, v, p), where_of(c, p));
-    } else if (key == "bus") {
+    const std::string key = normalize_key(k.str());
+    if (key == kBusArrayKey)
       bus_array = &v;
-    } else if (key == "config") {
-      fail(where_of(c, p), node_text(v), "a config file cannot name another config file");
-    } else if (!apply_bus_key(c, key, v, p, defaults, top_ids_given)) {
-      fail(where_of(c, p), node_text(v), "unknown key (known: " + std::string(kTopKeys) + ": " +
-                                             std::string(kBusKeys) + ")");
-    }
-    if (key == "pty") top_pty_given = true;
-    if (key == "name") top_name_given = true;
+    else
+      apply_file_key(Input::at(file, std::string(k.str()), v), key, opts, defaults, false);
   }
-
   std::vector<BusOptions> buses;
   if (!bus_array) {
-    check_ids_cover_servo_entries(c, "", defaults, top_ids_given);
+    check_ids_cover_servo_entries(file, "", defaults);
     buses.push_back(defaults);
   } else {
+    const Input all = Input::at(file, std::string(kBusArrayKey), *bus_array);
     const auto* arr = bus_array->as_array();
-    if (!arr || arr->empty()) fail(where_of(c, "bus"), node_text(*bus_array), "expected one or more [[bus]] tables");
+    if (!arr || arr->empty()) all.fail("expected one or more [[bus]] tables");
     std::size_t i = 0;
     for (const auto& e : *arr) {
-      std::string bp = "bus[" + std::to_string(i) + "]";
+      const Input bus_in = all.element(i, e);
       BusOptions b = defaults;
-      if (!top_pty_given) b.pty = "/tmp/ttyLSS" + std::to_string(i);
-      if (!top_name_given) b.name = "bus" + std::to_string(i);
-      if (!defaults.servos.empty()) b.servos = defaults.servos;
-      bool ids_given = top_ids_given;
-      for (const auto& [k, v] : need_table(c, e, bp)) {
-        std::string key = normalize_key(k.str());
-        std::string p = bp + "." + std::string(k.str());
-        if (!apply_bus_key(c, key, v, p, b, ids_given))
-          fail(where_of(c, p), node_text(v), "unknown key (known: " + std::string(kBusKeys) + ")");
-      }
-      check_ids_cover_servo_entries(c, bp + ".", b, ids_given);
+      if (!defaults.origin.contains("pty")) b.pty = "/tmp/ttyLSS" + std::to_string(i);
+      if (!defaults.origin.contains("name")) b.name = "bus" + std::to_string(i);
+      for (const auto& [k, v] : as_table(bus_in)) apply_file_key(bus_in.child(k.str(), v), normalize_key(k.str()), opts, b, true);
+      check_ids_cover_servo_entries(file, bus_in.path + ".", b);
       buses.push_back(std::move(b));
       ++i;
     }
@@ -368,35 +494,20 @@ void load_table(const toml::table& root, const TomlCtx& c, Options& opts) {
   opts.buses = std::move(buses);
 }
 
+// A finalize() message about `key`, naming where the user set it (else `fallback` + key, the default).
+[[noreturn]] void fail_at(const Origins& origins, std::string_view key, const std::string& fallback,
+                          const std::string& value, std::string_view problem) {
+  if (auto it = origins.find(key); it != origins.end()) fail(it->second.where, it->second.shown, problem);
+  fail(fallback + std::string(key), value, problem);
+}
+
 }  // namespace
 
-bool supported_baud(std::uint32_t baud) { return protocol::is_supported_baud(baud); }
-
-std::string supported_bauds_text() {
-  std::string s;
-  for (auto b : kBauds) {
-    if (!s.empty()) s += ", ";
-    s += std::to_string(b);
-  }
-  return s;
-}
-
-std::string known_eeprom_keys_text() {
-  std::string s;
-  for (auto k : kEepromKeys) s += (s.empty() ? "" : ", ") + std::string(k);
-  return s;
-}
-
-bool known_eeprom_key(std::string_view key) {
-  return std::find(kEepromKeys.begin(), kEepromKeys.end(), key) != kEepromKeys.end();
-}
-
-bool known_model(std::string_view model) {
-  return std::find(kModels.begin(), kModels.end(), model) != kModels.end();
-}
+std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::spec_of(protocol::Cmd::CId).max); }
 
 std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key) {
-  const std::string_view shape = "expected IDs 0-253 such as \"0-5,10\"";
+  const int max_id = max_bus_id();
+  const std::string shape = "expected IDs 0-" + std::to_string(max_id) + " such as \"0-5,10\"";
   std::vector<std::uint8_t> ids;
   std::set<int> seen;
   std::string t(text);
@@ -413,9 +524,8 @@ std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view 
       lo = to_int<int>(std::string_view(part).substr(0, dash));
       hi = to_int<int>(std::string_view(part).substr(dash + 1));
     }
-    if (!lo || !hi) fail(key, "\"" + t + "\"", std::string(shape) + " (bad part \"" + trim(part) + "\")");
-    if (*lo < 0 || *hi > 253 || *lo > *hi)
-      fail(key, "\"" + t + "\"", std::string(shape) + " (bad range \"" + trim(part) + "\")");
+    if (!lo || !hi) fail(key, "\"" + t + "\"", shape + " (bad part \"" + trim(part) + "\")");
+    if (*lo < 0 || *hi > max_id || *lo > *hi) fail(key, "\"" + t + "\"", shape + " (bad range \"" + trim(part) + "\")");
     for (int id = *lo; id <= *hi; ++id) {
       if (!seen.insert(id).second) fail(key, "\"" + t + "\"", "ID " + std::to_string(id) + " is listed twice");
       ids.push_back(static_cast<std::uint8_t>(id));
@@ -429,19 +539,12 @@ std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view 
 
 ListenAddress parse_listen_address(std::string_view text, std::string_view key, bool allow_remote) {
   const std::string shown = "\"" + std::string(text) + "\"";
-  std::string t = trim(text);
-  std::size_t colon = t.rfind(':');
-  if (colon == std::string::npos || colon == 0)
-    fail(key, shown, "expected HOST:PORT, e.g. 127.0.0.1:0 (port 0 picks one)");
-  std::string host = t.substr(0, colon);
-  auto port = to_int<int>(std::string_view(t).substr(colon + 1));
-  if (!port || *port < 0 || *port > 65535) fail(key, shown, "port must be 0 to 65535");
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  if (host == "localhost") host = "127.0.0.1";
-  boost::system::error_code ec;
-  auto addr = boost::asio::ip::make_address(host, ec);
-  if (ec) fail(key, shown, "host must be an IP address or localhost");
-  ListenAddress a{addr.to_string(), static_cast<std::uint16_t>(*port), addr.is_loopback()};
+  ListenAddress a;
+  try {
+    a = io::parse_listen_address(text);
+  } catch (const io::HostPortError& e) {
+    fail(key, shown, e.what());
+  }
   if (!a.loopback && !allow_remote)
     fail(key, shown, "not a loopback address; pass --allow-remote to listen on other interfaces");
   return a;
@@ -454,7 +557,6 @@ std::string default_state_dir() {
 }
 
 void load_config_text(std::string_view text, std::string_view origin, Options& opts) {
-  TomlCtx c{std::string(origin)};
   toml::table root;
   try {
     root = toml::parse(text, std::string(origin));
@@ -464,7 +566,7 @@ void load_config_text(std::string_view text, std::string_view origin, Options& o
        << e.description();
     throw ConfigError(os.str());
   }
-  load_table(root, c, opts);
+  load_table(root, std::string(origin), opts);
 }
 
 void load_config_file(const std::string& path, Options& opts) {
@@ -478,27 +580,26 @@ void load_config_file(const std::string& path, Options& opts) {
 
 void finalize(Options& opts) {
   if (opts.state_dir.empty()) opts.state_dir = default_state_dir();
-  if (!opts.control.empty()) parse_listen_address(opts.control, "control", opts.allow_remote);
+  if (!opts.control.empty()) {
+    auto it = opts.origin.find("control");
+    parse_listen_address(opts.control, it != opts.origin.end() ? it->second.where : "control", opts.allow_remote);
+  }
   if (opts.buses.empty()) throw ConfigError("config: no bus defined");
   std::set<std::string> names, ptys, tcps;
   for (std::size_t i = 0; i < opts.buses.size(); ++i) {
     auto& b = opts.buses[i];
-    std::string bp = opts.buses.size() > 1 ? "bus[" + std::to_string(i) + "]." : "";
-    if (b.name.empty() || b.name.size() > 64 ||
-        !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
-          return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
-        }))
-      fail(bp + "name", "\"" + b.name + "\"", "expected 1-64 letters, digits, '_' or '-'");
-    if (!names.insert(b.name).second) fail(bp + "name", "\"" + b.name + "\"", "two buses with this name");
-    if (b.pty == "none") b.pty.clear();
-    if (!b.pty.empty() && !ptys.insert(b.pty).second) fail(bp + "pty", "\"" + b.pty + "\"", "two buses use this pty");
+    const std::string bp = opts.buses.size() > 1 ? "bus[" + std::to_string(i) + "]." : "";
+    if (!names.insert(b.name).second) fail_at(b.origin, "name", bp, "\"" + b.name + "\"", "two buses with this name");
+    if (!b.pty.empty() && !ptys.insert(b.pty).second)
+      fail_at(b.origin, "pty", bp, "\"" + b.pty + "\"", "two buses use this pty");
     if (!b.tcp.empty()) {
-      auto a = parse_listen_address(b.tcp, bp + "tcp", opts.allow_remote);
-      if (a.port != 0 && !tcps.insert(b.tcp).second) fail(bp + "tcp", "\"" + b.tcp + "\"", "two buses use it");
+      auto it = b.origin.find("tcp");
+      auto a = parse_listen_address(b.tcp, it != b.origin.end() ? it->second.where : bp + "tcp", opts.allow_remote);
+      if (a.port != 0 && !tcps.insert(b.tcp).second) fail_at(b.origin, "tcp", bp, "\"" + b.tcp + "\"", "two buses use it");
     }
     if (b.pty.empty() && b.tcp.empty())
-      fail(bp + "pty", "\"\"", "this bus has no endpoint: give it a pty or a tcp address");
-    if (b.ids.empty()) fail(bp + "servos", "[]", "a bus needs at least one servo");
+      fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty or a tcp address");
+    if (b.ids.empty()) fail_at(b.origin, "servos", bp, "[]", "a bus needs at least one servo");
     // One entry per ID, in ID order; file entries refine the defaults.
     std::vector<ServoOptions> full;
     for (auto id : b.ids) {
@@ -521,49 +622,20 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
       "Bus options on the command line apply to the first bus of --config; the command line wins over the file."};
   app.get_formatter()->column_width(34);
 
-  std::string config, pty, tcp, control, servos, model, baud, state_dir, boot_delay, mjcf, timing, seed, scenario,
-      log_level, physics;
-  bool allow_remote = false, list_commands = false;
-  const Options d;
-  app.add_option("--config", config, "TOML bus description (several buses, per-servo settings)")
-      ->type_name("FILE")
-      ->default_str("embedded default");
-  app.add_option("--pty", pty, "create a pty and symlink it at PATH ('none': no pty)")
-      ->type_name("PATH")
-      ->default_str(d.buses[0].pty);
-  app.add_option("--tcp", tcp, "raw TCP endpoint (port 0 picks one)")->type_name("HOST:PORT")->default_str("off");
-  app.add_option("--control", control, "HTTP/JSON control API (port 0 picks one)")
-      ->type_name("HOST:PORT")
-      ->default_str("off");
-  app.add_option("--servos", servos, "IDs on the bus, e.g. 0-5,10")->type_name("LIST")->default_str("0-5");
-  app.add_option("--model", model, "LSS-ST1, LSS-HS1 or LSS-HT1")->type_name("NAME")->default_str(d.buses[0].model);
-  app.add_option("--baud", baud, "bus (factory) baud: " + supported_bauds_text())
-      ->type_name("N")
-      ->default_str(std::to_string(d.buses[0].baud));
-  app.add_option("--state-dir", state_dir, "where EEPROM files live (one subdirectory per bus)")
-      ->type_name("DIR")
-      ->default_str("$XDG_STATE_HOME/lss-emu or ~/.local/state/lss-emu");
-  app.add_option("--boot-delay", boot_delay, "power-on/RESET silence")->type_name("SECONDS")->default_str("1.25");
-  app.add_option("--mjcf", mjcf, "MuJoCo model; joints named lss_<id> drive servo <id>")
-      ->type_name("FILE")
-      ->default_str("generated");
-  app.add_option("--timing", timing, "real, or fast: no baud pacing, no firmware latency")
-      ->type_name("real|fast")
-      ->default_str("real");
-  app.add_option("--physics", physics, "mujoco, or kinematic: ideal joints, no MuJoCo (tests, debugging)")
-      ->type_name("mujoco|kinematic")
-      ->default_str("mujoco");
-  app.add_option("--seed", seed, "seed of every random choice (faults, noise)")
-      ->type_name("N")
-      ->default_str(std::to_string(Options::kDefaultSeed));
-  app.add_option("--scenario", scenario, "TOML timeline of faults and environment changes")
-      ->type_name("FILE")
-      ->default_str("none");
-  app.add_flag("--allow-remote", allow_remote, "permit non-loopback listen addresses");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical, off")
-      ->type_name("LEVEL")
-      ->default_str("info");
-  app.add_flag("--list-commands", list_commands, "print the command table (Markdown) and exit");
+  const Options defaults;
+  std::vector<std::string> texts(std::size(kOptions));
+  for (std::size_t i = 0; i < std::size(kOptions); ++i) {
+    const OptionDef& d = kOptions[i];
+    if (d.place == Place::File) continue;
+    const std::string help = std::string(d.help) + (d.help_tail ? d.help_tail() : "");  // const: CLI11 binds a non-const one as the flag's variable
+    if (d.type_name.empty()) {
+      app.add_flag(cli_name(d), help);
+      continue;
+    }
+    app.add_option(cli_name(d), texts[i], help)
+        ->type_name(std::string(d.type_name))
+        ->default_str(d.default_of ? d.default_of(defaults) : std::string(d.default_text));
+  }
 
   try {
     app.parse(argc, argv);
@@ -581,49 +653,20 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
 
   Options& o = out.options;
   try {
-    if (app.count("--config")) {
-      o.config_file = config;
-      load_config_file(config, o);
+    // In table order: --config first, so every other option wins over the file.
+    for (std::size_t i = 0; i < std::size(kOptions); ++i) {
+      const OptionDef& d = kOptions[i];
+      if (d.place == Place::File || app.count(cli_name(d)) == 0) continue;
+      const Input in = Input::cli(cli_name(d), texts[i]);
+      if (d.top) {
+        d.top(in, o);
+        o.origin[std::string(d.key)] = in.origin();
+      } else {
+        if (o.buses.empty()) o.buses.emplace_back();
+        d.bus(in, o.buses.front());
+        o.buses.front().origin[std::string(d.key)] = in.origin();
+      }
     }
-    if (o.buses.empty()) o.buses.emplace_back();
-    BusOptions& b = o.buses.front();
-    if (app.count("--pty")) b.pty = pty;
-    if (app.count("--tcp")) b.tcp = tcp;
-    if (app.count("--control")) o.control = control;
-    if (app.count("--servos")) {
-      b.ids = parse_id_list(servos, "--servos");
-      // File entries for IDs no longer on the bus are dropped with the ID.
-      std::erase_if(b.servos, [&](const ServoOptions& s) {
-        return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
-      });
-    }
-    if (app.count("--model")) {
-      b.model = check_model(model, "--model");
-      for (auto& s : b.servos) s.model.clear();
-    }
-    if (app.count("--baud")) {
-      auto v = to_int<std::int64_t>(baud);
-      if (!v) fail("--baud", baud, "expected an integer (supported: " + supported_bauds_text() + ")");
-      b.baud = check_baud(*v, "--baud", baud);
-    }
-    if (app.count("--state-dir")) o.state_dir = state_dir;
-    if (app.count("--boot-delay")) {
-      auto v = to_double(boot_delay);
-      if (!v) fail("--boot-delay", boot_delay, "expected seconds between 0 and 60");
-      o.boot_delay_s = check_boot_delay(*v, "--boot-delay", boot_delay);
-    }
-    if (app.count("--mjcf")) b.mjcf = mjcf;
-    if (app.count("--timing")) o.timing = check_timing(timing, "--timing");
-    if (app.count("--physics")) o.physics = check_physics(physics, "--physics");
-    if (app.count("--seed")) {
-      auto v = to_int<std::uint64_t>(seed);
-      if (!v) fail("--seed", seed, "expected a non-negative integer");
-      o.seed = *v;
-    }
-    if (app.count("--scenario")) o.scenario = scenario;
-    if (allow_remote) o.allow_remote = true;
-    if (app.count("--log-level")) o.log_level = check_log_level(log_level, "--log-level");
-    o.list_commands = list_commands;
     if (o.list_commands) return out;
     finalize(o);
   } catch (const ConfigError& e) {

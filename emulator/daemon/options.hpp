@@ -1,7 +1,9 @@
 // The daemon's options: one struct, filled from built-in defaults, then the TOML
 // file (--config), then the command line (the CLI wins). The run function takes
-// the finished struct. Every invalid value is reported as one ConfigError line
-// that names the key and the value; main turns it into exit status 2.
+// the finished struct. Every option is declared once, in the table of
+// options.cpp (CLI binding, TOML key, validation, key lists). Every invalid value
+// is reported as one ConfigError line that names what the user wrote (the
+// option, or the file and key) and the value; main turns it into exit status 2.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +13,10 @@
 #include <string_view>
 #include <vector>
 
+#include <map>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/io/host_port.hpp"
 #include "emulator/servo/eeprom.hpp"
 
 namespace lss::daemon {
@@ -23,8 +29,14 @@ class ConfigError : public std::runtime_error {
 
 /// Which plant drives the joints.
 enum class PhysicsKind : std::uint8_t { Mujoco, Kinematic };
-/// Host-visible timing (mirrors bus::Timing; kept here so options stay independent of the bus).
-enum class TimingMode : std::uint8_t { Real, Fast };
+
+/// Where a setting came from, for messages: "--tcp" / "none", or "c.toml: bus[1].tcp" / "\"1.2.3.4:5\"".
+struct Origin {
+  std::string where;  ///< the option or "file: key"
+  std::string shown;  ///< the value as the user wrote it
+};
+/// Key (as in the TOML file) → where it was last set; absent: the built-in default.
+using Origins = std::map<std::string, Origin, std::less<>>;
 
 /// What a servo's horn carries (the physics layer turns it into MuJoCo bodies).
 struct LoadOptions {
@@ -58,6 +70,7 @@ struct BusOptions {
   std::int32_t ambient_dc = 250;          ///< ambient temperature, 0.1 °C
   LoadOptions load;                       ///< default horn load of its servos
   std::vector<ServoOptions> servos;       ///< one per ID, in ID order (filled by finalize)
+  Origins origin;                         ///< where its keys were set (messages of finalize)
 };
 
 /// Everything the daemon needs to run.
@@ -66,40 +79,26 @@ struct Options {
   std::string control;                    ///< HTTP control API "HOST:PORT"; empty: off
   std::string scenario;                   ///< scenario TOML; empty: none
   std::string state_dir;                  ///< EEPROM files (per-bus subdirectory); see default_state_dir()
-  std::uint64_t seed = kDefaultSeed;      ///< seed of every random choice
+  std::uint64_t seed = bus::kDefaultSeed; ///< seed of every random choice
   bool allow_remote = false;              ///< permit non-loopback listen addresses
   std::string log_level = "info";
   bool list_commands = false;
-  TimingMode timing = TimingMode::Real;
+  bus::Timing timing = bus::Timing::Real;
   double boot_delay_s = 1.25;
   PhysicsKind physics = PhysicsKind::Mujoco;
   std::vector<BusOptions> buses = {BusOptions{}};
-
-  /// The documented fixed default seed.
-  static constexpr std::uint64_t kDefaultSeed = 1;  // == bus::kDefaultSeed
+  Origins origin;                         ///< where its top-level keys were set
 };
 
-/// Bauds a servo accepts: the protocol page's list plus firmware 370's 750000 and 921600.
-bool supported_baud(std::uint32_t baud);
-/// "9600, 19200, ..." for messages and --help.
-std::string supported_bauds_text();
-/// EEPROM keys the firmware stores (emulator/servo/eeprom_keys.hpp).
-bool known_eeprom_key(std::string_view key);
-/// The known EEPROM keys, comma-separated (for error messages).
-std::string known_eeprom_keys_text();
-/// Known model names.
-bool known_model(std::string_view model);
+/// The highest ID a servo on a bus may have (the CID row's range: 0..250).
+std::uint8_t max_bus_id();
 
-/// Parses an ID list such as "0-5,10" (IDs 0..253, no duplicates). Throws ConfigError naming `key`.
+/// Parses an ID list such as "0-5,10" (IDs 0..max_bus_id(), no duplicates). Throws ConfigError naming `key`.
 std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key);
 
-/// A listen address "HOST:PORT" checked and split. HOST: an IP literal
-/// (IPv6 in brackets) or "localhost". Throws ConfigError naming `key`.
-struct ListenAddress {
-  std::string host;  ///< IP literal
-  std::uint16_t port = 0;
-  bool loopback = false;
-};
+/// A listen address "HOST:PORT" checked and split (io::parse_listen_address),
+/// non-loopback only with allow_remote. Throws ConfigError naming `key`.
+using ListenAddress = io::ListenAddress;
 ListenAddress parse_listen_address(std::string_view text, std::string_view key, bool allow_remote);
 
 /// $XDG_STATE_HOME/lss-emu, else $HOME/.local/state/lss-emu, else /tmp/lss-emu-state.

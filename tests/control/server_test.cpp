@@ -152,13 +152,5 @@ TEST(CtlOffline, UnreachableDaemonIsExit3) {
   EXPECT_EQ(run_ctl(static_cast<int>(argv.size()), argv.data()), 3);
 }
 
-TEST(ParseHostPort, Forms) {
-  EXPECT_EQ(parse_host_port("127.0.0.1:0"), (std::pair<std::string, std::uint16_t>{"127.0.0.1", 0}));
-  EXPECT_EQ(parse_host_port("[::1]:80"), (std::pair<std::string, std::uint16_t>{"::1", 80}));
-  EXPECT_THROW(parse_host_port("127.0.0.1"), std::invalid_argument);
-  EXPECT_THROW(parse_host_port("127.0.0.1:99999"), std::invalid_argument);
-  EXPECT_THROW(parse_host_port("127.0.0.1:8x"), std::invalid_argument);
-}
-
 }  // namespace
 }  // namespace lss::control

@@ -17,6 +17,7 @@
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "emulator/io/host_port.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/pty_baud.hpp"
 #include "emulator/io/tcp.hpp"
@@ -215,6 +216,26 @@ TEST(Tcp, EveryClientSeesEveryReplyAndASlowOneIsDropped) {
   EXPECT_TRUE(readable(a, 1000));
   ::close(a);
   ::close(b);
+}
+
+// The one HOST:PORT parser (--tcp, --control, ctl --control).
+TEST(HostPort, Forms) {
+  auto hp = parse_host_port("127.0.0.1:0");
+  EXPECT_EQ(hp.host, "127.0.0.1");
+  EXPECT_EQ(hp.port, 0);
+  EXPECT_EQ(parse_host_port("[::1]:80").host, "::1");
+  EXPECT_EQ(parse_host_port(" localhost:65535 ").port, 65535);
+  for (const char* bad : {"127.0.0.1", ":80", "[]:80", "127.0.0.1:", "127.0.0.1:99999", "127.0.0.1:8x", "h:-1"})
+    EXPECT_THROW(parse_host_port(bad), HostPortError) << bad;
+}
+
+TEST(HostPort, ListenAddressIsAnIpLiteral) {
+  auto a = parse_listen_address("localhost:9");
+  EXPECT_EQ(a.host, "127.0.0.1");
+  EXPECT_TRUE(a.loopback);
+  EXPECT_TRUE(parse_listen_address("[::1]:9").loopback);
+  EXPECT_FALSE(parse_listen_address("0.0.0.0:9").loopback);
+  EXPECT_THROW(parse_listen_address("example.org:1"), HostPortError);
 }
 
 }  // namespace

@@ -91,7 +91,7 @@ TEST(Defaults, EmbeddedBus) {
     EXPECT_EQ(b.servos[i].model, "LSS-ST1");
     EXPECT_FALSE(b.servos[i].serial.has_value());  // the bus derives it
   }
-  EXPECT_EQ(o.seed, Options::kDefaultSeed);
+  EXPECT_EQ(o.seed, bus::kDefaultSeed);
   EXPECT_FALSE(o.state_dir.empty());
   EXPECT_DOUBLE_EQ(o.boot_delay_s, 1.25);
 }
@@ -99,8 +99,8 @@ TEST(Defaults, EmbeddedBus) {
 TEST(Baud, SupportedList) {
   for (std::uint32_t b : {9600u, 19200u, 38400u, 57600u, 115200u, 230400u, 250000u, 460800u, 500000u, 750000u,
                           921600u})
-    EXPECT_TRUE(supported_baud(b)) << b;
-  for (std::uint32_t b : {0u, 1200u, 100000u, 1000000u}) EXPECT_FALSE(supported_baud(b)) << b;
+    EXPECT_EQ(cli({"--baud", std::to_string(b)}).options.buses[0].baud, b) << b;
+  for (std::uint32_t b : {0u, 1200u, 100000u, 1000000u}) EXPECT_EQ(cli({"--baud", std::to_string(b)}).exit_code, 2) << b;
 }
 
 TEST(Toml, SingleBusAtTopLevel) {
@@ -123,7 +123,7 @@ load = { inertia_kg_m2 = 0.001, mass_kg = 0.05, arm_m = 0.1, gravity = false }
 joint = "elbow"
 )");
   EXPECT_EQ(o.log_level, "debug");
-  EXPECT_EQ(o.timing, TimingMode::Fast);
+  EXPECT_EQ(o.timing, bus::Timing::Fast);
   EXPECT_EQ(o.boot_delay_s, 0.0);
   EXPECT_EQ(o.seed, 7u);
   ASSERT_EQ(o.buses.size(), 1u);
@@ -216,7 +216,9 @@ TEST(Finalize, Conflicts) {
 class TempFile {
  public:
   explicit TempFile(const std::string& text) {
-    path_ = std::filesystem::temp_directory_path() / ("lss-options-test-" + std::to_string(::getpid()) + ".toml");
+    static int n = 0;
+    path_ = std::filesystem::temp_directory_path() /
+            ("lss-options-test-" + std::to_string(::getpid()) + "-" + std::to_string(n++) + ".toml");
     std::ofstream(path_) << text;
   }
   ~TempFile() { std::filesystem::remove(path_); }
@@ -237,7 +239,7 @@ TEST(CommandLine, CliWinsOverFile) {
   EXPECT_EQ(b.servos[1].id, 8);
   EXPECT_EQ(b.servos[1].model, "LSS-HS1");
   EXPECT_EQ(b.pty, "/tmp/p");
-  EXPECT_EQ(r.options.timing, TimingMode::Real);
+  EXPECT_EQ(r.options.timing, bus::Timing::Real);
   EXPECT_EQ(r.options.state_dir, "/tmp/s");
 }
 
@@ -266,6 +268,63 @@ TEST(CommandLine, ErrorsExitTwo) {
     ASSERT_TRUE(r.exit_code.has_value()) << args[0];
     EXPECT_EQ(*r.exit_code, 2) << args[0];
   }
+}
+
+// The one error line of a command line that fails (stderr), and its exit status.
+std::pair<int, std::string> cli_error(std::vector<std::string> args) {
+  ::testing::internal::CaptureStderr();
+  auto r = cli(std::move(args));
+  std::string err = ::testing::internal::GetCapturedStderr();
+  return {r.exit_code.value_or(-1), err};
+}
+
+TEST(CommandLine, ErrorsNameTheOptionTyped) {
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> fragments;
+  };
+  for (const auto& c : std::vector<Case>{
+           {{"--pty", "none"}, {"--pty = none", "no endpoint"}},
+           {{"--tcp", "0.0.0.0:0"}, {"--tcp = \"0.0.0.0:0\"", "--allow-remote"}},
+           {{"--control", "1.2.3.4:80"}, {"--control = \"1.2.3.4:80\"", "--allow-remote"}},
+           {{"--tcp", "127.0.0.1"}, {"--tcp", "HOST:PORT"}},
+           {{"--servos", "251"}, {"--servos = \"251\"", "0-250"}},
+           {{"--servos", "0-253"}, {"--servos = \"0-253\"", "bad range"}},
+           {{"--seed", "-1"}, {"--seed = -1", "non-negative"}},
+       }) {
+    auto [status, err] = cli_error(c.args);
+    EXPECT_EQ(status, 2) << c.args[0];
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    for (const auto& f : c.fragments) EXPECT_NE(err.find(f), std::string::npos) << err;
+  }
+}
+
+TEST(CommandLine, FileErrorsNameTheFileAndKey) {
+  TempFile f("tcp = \"10.0.0.1:5\"\n");
+  auto [status, err] = cli_error({"--config", f.path()});
+  EXPECT_EQ(status, 2);
+  EXPECT_NE(err.find(f.path() + ": tcp = \"10.0.0.1:5\""), std::string::npos) << err;
+  // The command line's --allow-remote covers the file's address.
+  EXPECT_FALSE(cli({"--config", f.path(), "--allow-remote"}).exit_code.has_value());
+  TempFile g("pty = \"none\"\n");
+  std::tie(status, err) = cli_error({"--config", g.path()});
+  EXPECT_NE(err.find(g.path() + ": pty = \"none\""), std::string::npos) << err;
+  // The command line fixes what the file lacks.
+  EXPECT_FALSE(cli({"--config", g.path(), "--tcp", "127.0.0.1:0"}).exit_code.has_value());
+}
+
+TEST(Toml, IdsAreBusIds) {
+  EXPECT_EQ(from_toml("servos = \"250\"").buses[0].ids, (std::vector<std::uint8_t>{250}));
+  EXPECT_NE(error_of([] { from_toml("[[servo]]\nid = 251"); }).find("test.toml: servo[0].id = 251: expected 0 to 250"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("servos = [1, 251]"); }).find("bad range"), std::string::npos);
+}
+
+TEST(Toml, CommandLineOnlyKeys) {
+  EXPECT_NE(error_of([] { from_toml("config = \"x.toml\""); }).find("only on the command line (--config)"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { from_toml("[[bus]]\nseed = 3"); }).find("bus[0].seed = 3: unknown key"),
+            std::string::npos);
 }
 
 TEST(CommandLine, AllowRemoteAcceptsAnyAddress) {
