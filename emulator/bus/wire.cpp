@@ -14,13 +14,20 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   if (!s.powered || reply.size == 0) return;
   std::string text(reply.view());
   Ns ready = std::max(now, to_ns(ready_us));
+  const bool observed = wants(kReplyEvents);
+  if (observed) applied.clear();
   for (auto& f : faults) {
     if (!targets(f, i)) continue;
     const auto& spec = f.active.spec;
+    bool acted = false;
     switch (spec.kind) {
       case FaultKind::DropReply:
         if (rng.chance(spec.probability)) {
           ++counters.replies_dropped;
+          if (observed) {
+            applied.push_back({f.active.id, spec.kind});
+            announce_reply(i, reply.view(), {}, kNeverNs);
+          }
           return;
         }
         break;
@@ -28,23 +35,27 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
         if (rng.chance(spec.probability)) {
           ready += static_cast<Ns>(spec.delay_ms) * 1'000'000;
           ++counters.replies_delayed;
+          acted = true;
         }
         break;
       case FaultKind::TruncateReply:
         if (text.size() > 1 && rng.chance(spec.probability)) {
           text.resize(1 + rng.below(text.size() - 1));
           ++counters.replies_truncated;
+          acted = true;
         }
         break;
       case FaultKind::CorruptReply:
         if (rng.chance(spec.probability)) {
           flip_bits(text, spec.bit_flips);
           ++counters.replies_corrupted;
+          acted = true;
         }
         break;
       default:
         break;
     }
+    if (acted && observed) applied.push_back({f.active.id, spec.kind});
   }
   Tx tx;
   tx.seq = next_tx_seq++;
@@ -62,7 +73,7 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   s.tx_free = tx.start + wire_ns(tx.bytes.size(), tx.baud, tx.fast);
   if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
   ++counters.replies_out;
-  for (auto* o : observers) o->on_reply(i, reply.view(), to_us_ceil(tx.start));
+  if (observed) announce_reply(i, reply.view(), tx.bytes, tx.start);
   line.push_back(std::move(tx));
 }
 
@@ -117,8 +128,7 @@ void Bus::Impl::note_collision(Tx& a, Tx& b, Ns at) {
       ++counters.replies_corrupted;
     }
   }
-  const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
-  for (auto* o : observers) o->on_collision(slot_of(a), slot_of(b), to_us_ceil(at));
+  announce_collision(a, b, at);
 }
 
 void Bus::Impl::emit(std::uint8_t byte, TimeUs at_us) {
@@ -130,7 +140,7 @@ void Bus::Impl::emit(std::uint8_t byte, TimeUs at_us) {
 
 void Bus::Impl::flush() {
   if (out_run.empty()) return;
-  for (auto* o : observers) o->on_bytes(Direction::ServosToHost, out_run, out_run_us);
+  notify(kByteEvents, [&](BusObserver* o) { o->on_bytes(Direction::ServosToHost, out_run, out_run_us); });
   if (sink) sink(out_run, out_run_us);
   out_run.clear();
 }

@@ -13,6 +13,7 @@
 #include <boost/beast/http.hpp>
 
 #include "emulator/control/actions.hpp"
+#include "emulator/control/auth.hpp"
 
 namespace lss::control {
 
@@ -20,26 +21,6 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
-
-std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text) {
-  auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon + 1 >= text.size())
-    throw std::invalid_argument("expected HOST:PORT, got '" + escape_for_log(text) + "'");
-  std::string host = text.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  if (host.empty()) throw std::invalid_argument("missing host in '" + escape_for_log(text) + "'");
-  std::string port_text = text.substr(colon + 1);
-  unsigned long port = 0;
-  try {
-    std::size_t used = 0;
-    port = std::stoul(port_text, &used);
-    if (used != port_text.size()) throw std::invalid_argument("");
-  } catch (const std::exception&) {
-    throw std::invalid_argument("bad port in '" + escape_for_log(text) + "'");
-  }
-  if (port > 65535) throw std::invalid_argument("port out of range in '" + escape_for_log(text) + "'");
-  return {host, static_cast<std::uint16_t>(port)};
-}
 
 class Session;
 
@@ -102,18 +83,27 @@ class Session : public std::enable_shared_from_this<Session> {
       return;
     }
     const auto& req = parser_->get();
+    const std::string& token = server_->options.token;
+    const auto authorization = req[http::field::authorization];
+    if (!token.empty() && !bearer_authorized(std::string_view(authorization.data(), authorization.size()), token)) {
+      respond(401, Json{{"error", "this control API needs a token: Authorization: Bearer <token>"}}, {}, req.version(),
+              req.keep_alive(), true);
+      return;
+    }
     ApiResponse r = server_->api.handle(std::string_view(req.method_string().data(), req.method_string().size()),
                                         std::string_view(req.target().data(), req.target().size()), req.body());
     respond(r.status, r.body, r.allow, req.version(), req.keep_alive());
   }
 
-  void respond(unsigned status, const Json& body, const std::string& allow, unsigned version, bool keep_alive) {
+  void respond(unsigned status, const Json& body, const std::string& allow, unsigned version, bool keep_alive,
+               bool challenge = false) {
     res_ = {};
     res_.version(version);
     res_.result(static_cast<http::status>(status));
     res_.set(http::field::server, "lss-emu");
     res_.set(http::field::content_type, "application/json");
     if (!allow.empty()) res_.set(http::field::allow, allow);
+    if (challenge) res_.set(http::field::www_authenticate, "Bearer");
     res_.keep_alive(keep_alive && !server_->stopped);
     res_.body() = dump(body) + "\n";
     res_.prepare_payload();

@@ -17,6 +17,7 @@
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "emulator/io/host_port.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/pty_baud.hpp"
 #include "emulator/io/tcp.hpp"
@@ -145,6 +146,54 @@ TEST(Pty, RepliesNobodyCouldReadAreNotSeenByALaterClient) {
   EXPECT_EQ(pty.clients_open(), 0);
 }
 
+std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+// Issue 14: the open count was refreshed only when it was 0, so a reply due
+// after a client had closed (its close not yet seen) went into the tty.
+TEST(Pty, AReplyDueAfterTheClientClosedIsDroppedEvenBeforeTheLoopSawTheClose) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  pty.send(bytes_of("*0QID0\r"));  // a is open: written
+  EXPECT_EQ(pty.clients_open(), 1);
+  ::close(a);
+  pty.send(bytes_of("*0QD5\r"));  // due after a left: nobody can read it
+  EXPECT_EQ(pty.clients_open(), 0);
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(b, 0);
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads replies meant for the one that left";
+  ::close(b);
+}
+
+// What a client left unread when it closed is not there for the next one.
+TEST(Pty, RepliesTheLastClientLeftUnreadAreDiscardedWhenItCloses) {
+  TempDir dir;
+  asio::io_context io;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [](auto, auto) {});
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  pty.send(bytes_of("*0QID0\r"));
+  ASSERT_TRUE(readable(a, 1000));
+  ::close(a);  // without reading it
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(b, 0);
+  // The loop sees a's close (count 0: discard) then b's open, in that order.
+  for (int i = 0; i < 100 && readable(b, 0); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads what the last one left unread";
+  EXPECT_EQ(pty.clients_open(), 1);
+  pty.send(bytes_of("*0QD5\r"));
+  ASSERT_TRUE(readable(b, 1000));
+  char buf[16] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(b, buf, sizeof buf), 0))), "*0QD5\r");
+  ::close(b);
+}
+
 TEST(Pty, NobodyReadingNeverBlocks) {
   TempDir dir;
   asio::io_context io;
@@ -215,6 +264,26 @@ TEST(Tcp, EveryClientSeesEveryReplyAndASlowOneIsDropped) {
   EXPECT_TRUE(readable(a, 1000));
   ::close(a);
   ::close(b);
+}
+
+// The one HOST:PORT parser (--tcp, --control, ctl --control).
+TEST(HostPort, Forms) {
+  auto hp = parse_host_port("127.0.0.1:0");
+  EXPECT_EQ(hp.host, "127.0.0.1");
+  EXPECT_EQ(hp.port, 0);
+  EXPECT_EQ(parse_host_port("[::1]:80").host, "::1");
+  EXPECT_EQ(parse_host_port(" localhost:65535 ").port, 65535);
+  for (const char* bad : {"127.0.0.1", ":80", "[]:80", "127.0.0.1:", "127.0.0.1:99999", "127.0.0.1:8x", "h:-1"})
+    EXPECT_THROW(parse_host_port(bad), HostPortError) << bad;
+}
+
+TEST(HostPort, ListenAddressIsAnIpLiteral) {
+  auto a = parse_listen_address("localhost:9");
+  EXPECT_EQ(a.host, "127.0.0.1");
+  EXPECT_TRUE(a.loopback);
+  EXPECT_TRUE(parse_listen_address("[::1]:9").loopback);
+  EXPECT_FALSE(parse_listen_address("0.0.0.0:9").loopback);
+  EXPECT_THROW(parse_listen_address("example.org:1"), HostPortError);
 }
 
 }  // namespace
