@@ -256,99 +256,103 @@ std::optional<Frame> Parser::push(std::uint8_t byte) {
   }
   if (c == ' ' || c == '\t') return std::nullopt;  // spaces are ignored inside a frame
 
-  const bool letter = is_letter(c);
-  const bool number_char = is_digit(c) || is_sign(c);
   switch (state_) {
-    case State::Id:
-      if (is_digit(c)) {
-        id_ = static_cast<std::uint16_t>(id_ * 10u + static_cast<unsigned>(c - '0'));
-        if (id_ > 999) id_ = 999;
-        have_id_ = true;
-      } else if (letter && have_id_ && id_ <= kMode255Id) {
-        run_len_ = 0;
-        run_key_ = 0;
-        append_letter(c);
-        state_ = State::Letters;
-      } else {
-        discard();
-      }
-      return std::nullopt;
-
-    case State::Letters:
-      if (letter) {
-        if (!append_letter(c)) discard();
-      } else if (number_char && resolve_run_as_command()) {
-        state_ = State::Value;
-        if (!accumulate(value_, c)) discard();
-      } else {
-        discard();  // '.', '*', control bytes, unknown letters before a value
-      }
-      return std::nullopt;
-
+    case State::Id: return on_id(c);
+    case State::Letters: return on_letters(c);
     case State::Value:
-    case State::ModValue:
-      if (number_char) {
-        if (!accumulate(state_ == State::Value ? value_ : mod_value_, c)) discard();
-        return std::nullopt;
-      }
-      if (!letter) {
-        discard();
-        return std::nullopt;
-      }
-      if (state_ == State::Value && value_.have_sign && !value_.have_digits) {
-        discard();
-        return std::nullopt;
-      }
-      if (state_ == State::ModValue) store_modifier();
-      run_len_ = 0;
-      run_key_ = 0;
-      append_letter(c);
-      if (run_can_be_modifier()) {
-        state_ = State::ModLetters;
-        return std::nullopt;
-      } else {
-        auto f = complete_command();
-        start_group_command();
-        return f;
-      }
-
-    case State::ModLetters:
-      if (letter) {
-        if (!append_letter(c)) {
-          discard();
-          return std::nullopt;
-        }
-        if (run_can_be_modifier()) return std::nullopt;
-        auto f = complete_command();  // not a modifier: a new command of the group line
-        start_group_command();
-        return f;
-      }
-      if (number_char) {
-        if (const ModifierSpec* m = run_exact_modifier()) {
-          mod_ = m;
-          mod_value_ = {};
-          state_ = State::ModValue;
-          if (!accumulate(mod_value_, c)) discard();
-          return std::nullopt;
-        }
-        auto f = complete_command();  // `#5D100C5`: "C" is a command of its own
-        start_group_command();
-        if (resolve_run_as_command()) {
-          state_ = State::Value;
-          if (!accumulate(value_, c)) discard();
-        } else {
-          discard();
-        }
-        return f;
-      }
-      discard();
-      return std::nullopt;
-
+    case State::ModValue: return on_value(c);
+    case State::ModLetters: return on_mod_letters(c);
     case State::Idle:
-    case State::Discard:
-      break;
+    case State::Discard: break;
   }
   return std::nullopt;
+}
+
+std::optional<Frame> Parser::on_id(char c) {
+  if (is_digit(c)) {
+    id_ = static_cast<std::uint16_t>(id_ * 10u + static_cast<unsigned>(c - '0'));
+    if (id_ > 999) id_ = 999;
+    have_id_ = true;
+  } else if (is_letter(c) && have_id_ && id_ <= kMode255Id) {
+    run_len_ = 0;
+    run_key_ = 0;
+    append_letter(c);
+    state_ = State::Letters;
+  } else {
+    discard();
+  }
+  return std::nullopt;
+}
+
+std::optional<Frame> Parser::on_letters(char c) {
+  if (is_letter(c)) {
+    if (!append_letter(c)) discard();
+  } else if ((is_digit(c) || is_sign(c)) && resolve_run_as_command()) {
+    state_ = State::Value;
+    if (!accumulate(value_, c)) discard();
+  } else {
+    discard();  // '.', '*', control bytes, unknown letters before a value
+  }
+  return std::nullopt;
+}
+
+std::optional<Frame> Parser::on_value(char c) {
+  if (is_digit(c) || is_sign(c)) {
+    if (!accumulate(state_ == State::Value ? value_ : mod_value_, c)) discard();
+    return std::nullopt;
+  }
+  if (!is_letter(c)) {
+    discard();
+    return std::nullopt;
+  }
+  if (state_ == State::Value && value_.have_sign && !value_.have_digits) {
+    discard();
+    return std::nullopt;
+  }
+  if (state_ == State::ModValue) store_modifier();
+  run_len_ = 0;
+  run_key_ = 0;
+  append_letter(c);
+  if (run_can_be_modifier()) {
+    state_ = State::ModLetters;
+    return std::nullopt;
+  }
+  auto f = complete_command();
+  start_group_command();
+  return f;
+}
+
+std::optional<Frame> Parser::on_mod_letters(char c) {
+  if (is_letter(c)) {
+    if (!append_letter(c)) {
+      discard();
+      return std::nullopt;
+    }
+    if (run_can_be_modifier()) return std::nullopt;
+    auto f = complete_command();  // not a modifier: a new command of the group line
+    start_group_command();
+    return f;
+  }
+  if (!is_digit(c) && !is_sign(c)) {
+    discard();
+    return std::nullopt;
+  }
+  if (const ModifierSpec* m = run_exact_modifier()) {
+    mod_ = m;
+    mod_value_ = {};
+    state_ = State::ModValue;
+    if (!accumulate(mod_value_, c)) discard();
+    return std::nullopt;
+  }
+  auto f = complete_command();  // `#5D100C5`: "C" is a command of its own
+  start_group_command();
+  if (resolve_run_as_command()) {
+    state_ = State::Value;
+    if (!accumulate(value_, c)) discard();
+  } else {
+    discard();
+  }
+  return f;
 }
 
 }  // namespace lss::protocol

@@ -61,6 +61,11 @@ class Parser {
   void discard();
   void count_discarded();
   std::optional<Frame> finish();
+  // push() by state: the ID digits, the command letters, a (modifier) value, modifier letters.
+  std::optional<Frame> on_id(char c);
+  std::optional<Frame> on_letters(char c);
+  std::optional<Frame> on_value(char c);
+  std::optional<Frame> on_mod_letters(char c);
   std::optional<Frame> complete_command();
   bool resolve_run_as_command();
   bool append_letter(char c);

@@ -30,6 +30,7 @@
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/command.hpp"
+#include "protocol/parameters.hpp"
 
 namespace lss::daemon {
 namespace {
@@ -503,7 +504,7 @@ void load_table(const toml::table& root, const std::string& file, Options& opts)
 
 }  // namespace
 
-std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::spec_of(protocol::Cmd::CId).max); }
+std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::kParams[protocol::param_index("id")].max); }
 
 std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key) {
   const int max_id = max_bus_id();
