@@ -176,7 +176,7 @@ struct Servo::Impl {
   double accel_deg_s2(std::size_t row) const;
   /// A user-frame target held inside [LN, LP] when the limits are enabled.
   double limit_user_ddeg(double user_ddeg) const;
-  /// Limits enabled and the horn outside [LN, LP] (beyond the settle tolerance).
+  /// Limits enabled and the horn outside [LN, LP] (beyond the settle tolerance or the CHD band).
   bool outside_limits() const;
   /// Wheel/RDM stop at a limit they run into; a hold point outside the limits moves back in.
   void enforce_limits(TimeUs now_us);

@@ -321,7 +321,8 @@ double Servo::Impl::limit_user_ddeg(double user_ddeg) const {
 bool Servo::Impl::outside_limits() const {
   if (session[param::kLimitsEnabled] == 0) return false;
   const double u = to_user_ddeg(pos_deg());
-  const double tol = kStatusThresholds.settle_error_deg * 10.0;
+  // beyond the settle tolerance, or the holding deadband (a horn resting in the band is held)
+  const double tol = std::max(kStatusThresholds.settle_error_deg * 10.0, static_cast<double>(session[param::kHoldingDeadband]));
   return u < session[param::kLimitNegative] - tol || u > session[param::kLimitPositive] + tol;
 }
 
