@@ -1,5 +1,5 @@
 // Options: defaults → TOML file → command line, then one validation pass.
-// Every option is ONE row of kOptions below: its TOML key (the command-line
+// Values are read through option_input.hpp's Input and readers. Every option is ONE row of kOptions below: its TOML key (the command-line
 // name is the key with '-' for '_'), where it may be given, its --help text and
 // default, and the function that checks and stores a value. The CLI11 binding,
 // the TOML loader, the key lists of "unknown key" messages and --help all walk
@@ -14,19 +14,17 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <charconv>
-#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
 #include <set>
-#include <span>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "emulator/daemon/option_input.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/parameters.hpp"
@@ -34,160 +32,12 @@
 namespace lss::daemon {
 namespace {
 
+using namespace detail;  // NOLINT: the readers are this file's vocabulary
+
 constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 // The file's key of the [[bus]] tables (structure, not an option).
 constexpr std::string_view kBusArrayKey = "bus";
-
-[[noreturn]] void fail(std::string_view where, std::string_view value, std::string_view problem) {
-  std::string msg(where);
-  msg += " = ";
-  msg += value;
-  msg += ": ";
-  msg += problem;
-  throw ConfigError(msg);
-}
-
-std::string trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return std::string(s);
-}
-
-template <class Int>
-std::optional<Int> to_int(std::string_view s) {
-  std::string t = trim(s);
-  Int v{};
-  auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (t.empty() || ec != std::errc{} || p != t.data() + t.size()) return std::nullopt;
-  return v;
-}
-
-std::optional<double> to_double(std::string_view s) {
-  std::string t = trim(s);
-  if (t.empty()) return std::nullopt;
-  char* end = nullptr;
-  double v = std::strtod(t.c_str(), &end);
-  if (end != t.c_str() + t.size() || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
-
-std::string normalize_key(std::string_view k) {
-  std::string s(k);
-  std::replace(s.begin(), s.end(), '-', '_');
-  return s;
-}
-
-template <class List>
-std::string join(const List& items, std::string_view sep = ", ") {
-  std::string s;
-  for (const auto& i : items) {
-    if (!s.empty()) s += sep;
-    if constexpr (std::is_arithmetic_v<std::decay_t<decltype(i)>>)
-      s += std::to_string(i);
-    else
-      s += std::string(i);
-  }
-  return s;
-}
-
-std::string node_text(const toml::node& n) {
-  std::ostringstream os;
-  if (n.is_string())
-    os << '"' << *n.value<std::string>() << '"';
-  else if (n.is_table())
-    os << "{...}";
-  else if (n.is_array())
-    os << "[...]";
-  else
-    n.visit([&](const auto& v) { os << v; });
-  return os.str();
-}
-
-// --- one value the user gave: on the command line, or in the file ---------------------------
-
-struct Input {
-  std::string where{};               // "--baud", or "c.toml: bus[0].baud"
-  std::string text{};                // command line: the text after the option
-  const toml::node* node = nullptr;  // file: the value
-  std::string file{};                // file: its name
-  std::string path{};                // file: the key path ("bus[0].load.mass_kg")
-
-  bool from_file() const { return node != nullptr; }
-  std::string shown() const { return node ? node_text(*node) : text; }
-  [[noreturn]] void fail(std::string_view problem) const { daemon::fail(where, shown(), problem); }
-  Origin origin() const { return {where, shown()}; }
-  // A value inside this one (a key of a table, an element of an array).
-  Input child(std::string_view key, const toml::node& n) const { return at(file, path + "." + std::string(key), n); }
-  Input element(std::size_t i, const toml::node& n) const { return at(file, path + "[" + std::to_string(i) + "]", n); }
-
-  static Input at(std::string_view file, std::string path, const toml::node& n) {
-    return Input{std::string(file) + ": " + path, "", &n, std::string(file), std::move(path)};
-  }
-  static Input cli(std::string_view option, std::string_view text) { return Input{std::string(option), std::string(text)}; }
-};
-
-std::string as_string(const Input& in) {
-  if (!in.from_file()) return in.text;
-  if (auto s = in.node->value_exact<std::string>()) return *s;
-  in.fail("expected a string");
-}
-
-std::int64_t as_int(const Input& in) {
-  if (!in.from_file()) {
-    if (auto v = to_int<std::int64_t>(in.text)) return *v;
-  } else if (auto v = in.node->value_exact<std::int64_t>()) {
-    return *v;
-  }
-  in.fail("expected an integer");
-}
-
-std::uint64_t as_uint64(const Input& in) {
-  std::optional<std::uint64_t> v;
-  if (!in.from_file()) {
-    v = to_int<std::uint64_t>(in.text);
-  } else if (auto i = in.node->value_exact<std::int64_t>(); i && *i >= 0) {
-    v = static_cast<std::uint64_t>(*i);
-  }
-  if (!v) in.fail("expected a non-negative integer");
-  return *v;
-}
-
-double as_number(const Input& in) {
-  if (!in.from_file()) {
-    if (auto v = to_double(in.text)) return *v;
-    in.fail("expected a number");
-  }
-  if (auto v = in.node->value_exact<std::int64_t>()) return static_cast<double>(*v);
-  if (auto v = in.node->value_exact<double>(); v && std::isfinite(*v)) return *v;
-  in.fail("expected a finite number");
-}
-
-bool as_bool(const Input& in) {
-  if (!in.from_file()) return true;  // a flag
-  if (auto v = in.node->value_exact<bool>()) return *v;
-  in.fail("expected true or false");
-}
-
-const toml::table& as_table(const Input& in) {
-  if (const auto* t = in.node->as_table()) return *t;
-  in.fail("expected a table");
-}
-
-std::int64_t in_range(const Input& in, std::int64_t v, std::int64_t lo, std::int64_t hi, std::string_view unit = "") {
-  if (v < lo || v > hi)
-    in.fail("expected " + std::to_string(lo) + " to " + std::to_string(hi) + (unit.empty() ? "" : " ") +
-            std::string(unit));
-  return v;
-}
-
-template <std::size_t N>
-std::string as_choice(const Input& in, const std::array<std::string_view, N>& choices) {
-  std::string v = as_string(in);
-  if (std::find(choices.begin(), choices.end(), v) == choices.end())
-    in.fail(N == 2 ? "expected " + join(choices, " or ") : "expected one of " + join(choices));
-  return v;
-}
 
 std::vector<std::uint8_t> as_ids(const Input& in) {
   if (!in.from_file()) return parse_id_list(in.text, in.where);
