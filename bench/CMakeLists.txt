@@ -1,6 +1,4 @@
 # Benchmarks (Google Benchmark), one folder per area; scripts/bench.sh runs them.
-foreach(sub protocol physics daemon)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
-endforeach()
+add_subdirectory(protocol)
+add_subdirectory(physics)
+add_subdirectory(daemon)

@@ -1,9 +1,8 @@
-# The emulator's layers, bottom to top (see ../shared/DESIGN.md "Layers").
+# The emulator's layers, bottom to top (see ../shared/DESIGN.md "Layers"). Every
+# library is defined in its own folder; nothing here is optional.
 add_subdirectory(physics)
 add_subdirectory(servo)
 add_subdirectory(bus)
 add_subdirectory(io)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/control/CMakeLists.txt)
-  add_subdirectory(control)
-endif()
+add_subdirectory(control)
 add_subdirectory(daemon)

@@ -1,16 +1,8 @@
-# emulator/bus: the shared wire (lss_bus), the kinematic plant used by protocol
-# transcripts, and the file EEPROM store (lss_eeprom_store; its sources live in
-# emulator/servo/ beside the EepromStore interface it implements).
-
-add_library(lss_eeprom_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/../servo/eeprom_store.cpp)
-target_include_directories(lss_eeprom_store PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_eeprom_store PUBLIC nlohmann_json::nlohmann_json)
-
+# emulator/bus: the shared wire (lss_bus) and the kinematic plant (lss_kinematic_plant,
+# used by the transcripts and --physics kinematic).
 add_library(lss_kinematic_plant STATIC kinematic_plant.cpp)
 target_include_directories(lss_kinematic_plant PUBLIC ${LSS_INCLUDE_ROOT})
 
-if(TARGET lss_servo AND TARGET lss_protocol)
-  add_library(lss_bus STATIC bus.cpp fault_effects.cpp faults.cpp host_line.cpp power.cpp scheduler.cpp wire.cpp)
-  target_include_directories(lss_bus PUBLIC ${LSS_INCLUDE_ROOT})
-  target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant)
-endif()
+add_library(lss_bus STATIC bus.cpp fault_effects.cpp faults.cpp host_line.cpp power.cpp scheduler.cpp wire.cpp)
+target_include_directories(lss_bus PUBLIC ${LSS_INCLUDE_ROOT})
+target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant)

@@ -1,7 +1,7 @@
 # emulator/control: the HTTP/JSON control API, the scenario runner and the
 # `lss-emu ctl` client (see docs/control-api.md). Everything but bus_target.cpp
 # and attach.cpp needs only the ControlTarget interface (unit tests use a fake);
-# those two adapt the real Bus and attach to the daemon, once lss_bus exists.
+# those two adapt the real Bus and attach to the daemon (daemon/app.hpp).
 add_library(lss_control STATIC
   json.cpp
   actions.cpp
@@ -9,13 +9,10 @@ add_library(lss_control STATIC
   server.cpp
   scenario.cpp
   ctl.cpp
+  bus_target.cpp
+  attach.cpp
 )
 target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control
-  PUBLIC lss_io nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
+  PUBLIC lss_bus lss_io nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
   PRIVATE PkgConfig::TOMLPP CLI11::CLI11)
-
-if(TARGET lss_bus)
-  target_sources(lss_control PRIVATE bus_target.cpp attach.cpp)
-  target_link_libraries(lss_control PUBLIC lss_bus)
-endif()

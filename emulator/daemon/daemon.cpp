@@ -310,16 +310,11 @@ class Daemon final : public App {
 
   void attach_extensions() {
     if (options_.control.empty() && options_.scenario.empty()) return;
-#ifdef LSS_HAVE_CONTROL
     try {
       control::attach(*this);
     } catch (const std::exception& e) {
       throw StartupError(e.what());
     }
-#else
-    throw StartupError(std::string(options_.control.empty() ? "scenario" : "control") +
-                       ": this lss-emu was built without the control API");
-#endif
   }
 
   void print_ready() {

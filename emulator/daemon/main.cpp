@@ -4,24 +4,17 @@
 #include <cstring>
 #include <iostream>
 
+#include "emulator/control/ctl.hpp"
 #include "emulator/daemon/daemon.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/options.hpp"
 #include "protocol/command.hpp"
 #include "protocol/markdown.hpp"
 
-#ifdef LSS_HAVE_CONTROL_CTL
-#include "emulator/control/ctl.hpp"
-#endif
 
 int main(int argc, char** argv) {
   if (argc > 1 && std::strcmp(argv[1], "ctl") == 0) {
-#ifdef LSS_HAVE_CONTROL_CTL
     return lss::control::run_ctl(argc, argv);
-#else
-    std::cerr << "lss-emu: error: this lss-emu was built without the control client\n";
-    return 2;
-#endif
   }
   auto cl = lss::daemon::parse_command_line(argc, argv);
   if (cl.exit_code) return *cl.exit_code;

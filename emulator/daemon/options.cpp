@@ -25,6 +25,7 @@
 #include <toml++/toml.h>
 
 #include "emulator/daemon/option_input.hpp"
+#include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/parameters.hpp"
@@ -34,7 +35,8 @@ namespace {
 
 using namespace detail;  // NOLINT: the readers are this file's vocabulary
 
-constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
+// The servo models: the names of the model table (models/servo-models.toml).
+std::vector<std::string> model_names() { return physics::ServoModelTable::builtin().names(); }
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 // The file's key of the [[bus]] tables (structure, not an option).
 constexpr std::string_view kBusArrayKey = "bus";
@@ -55,8 +57,8 @@ std::vector<std::uint8_t> as_ids(const Input& in) {
 
 std::string as_model(const Input& in) {
   std::string v = as_string(in);
-  if (std::find(kModels.begin(), kModels.end(), v) == kModels.end())
-    in.fail("unknown model (known: " + join(kModels) + ")");
+  const auto known = model_names();
+  if (std::find(known.begin(), known.end(), v) == known.end()) in.fail("unknown model (known: " + join(known) + ")");
   return v;
 }
 
@@ -179,7 +181,7 @@ const OptionDef kOptions[] = {
            return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
          });
      }},
-    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(kModels); },
+    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(model_names()); },
      .default_of = [](const Options& d) { return d.buses[0].model; },
      .bus = [](const Input& in, BusOptions& b) {
        b.model = as_model(in);

@@ -1,5 +1,6 @@
-# emulator/physics: the MuJoCo world of one bus (lss_physics). The servo model
-# table models/servo-models.toml is embedded into the library at build time.
+# emulator/physics: the servo model table (lss_servo_models: models/servo-models.toml,
+# embedded at build time, and its loader; no MuJoCo, so the servo layer can read
+# it) and the MuJoCo world of one bus (lss_physics).
 set(LSS_SERVO_MODELS_TOML ${LSS_INCLUDE_ROOT}/models/servo-models.toml)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${LSS_SERVO_MODELS_TOML})
 file(READ ${LSS_SERVO_MODELS_TOML} LSS_SERVO_MODELS_TEXT)
@@ -8,11 +9,15 @@ if(LSS_SERVO_MODELS_TEXT MATCHES "\\)lss_toml\"")
 endif()
 configure_file(servo_models_data.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/servo_models_data.cpp @ONLY)
 
-add_library(lss_physics
+add_library(lss_servo_models STATIC
   servo_model.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/servo_models_data.cpp)
+target_include_directories(lss_servo_models PUBLIC ${LSS_INCLUDE_ROOT})
+target_link_libraries(lss_servo_models PRIVATE PkgConfig::TOMLPP)
+
+add_library(lss_physics STATIC
   mujoco_model.cpp
   physics.cpp
-  threaded_plant.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/servo_models_data.cpp)
+  threaded_plant.cpp)
 target_include_directories(lss_physics PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_physics PUBLIC mujoco::mujoco Threads::Threads PRIVATE PkgConfig::TOMLPP)
+target_link_libraries(lss_physics PUBLIC lss_servo_models mujoco::mujoco Threads::Threads)

@@ -1,30 +1,24 @@
 # tests/e2e: the real daemon through its pty and TCP endpoints, Python 3 +
 # pyserial (/usr/bin/python3, Debian's python3-serial). Label "e2e".
-if(TARGET lss-emu)
-  set(LSS_E2E_PYTHON /usr/bin/python3)
-  foreach(t ready boot move timing clients options lifecycle pty_churn)
-    add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
-    set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120
-                         ENVIRONMENT "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONDONTWRITEBYTECODE=1")
-  endforeach()
-  # Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
-  set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
-endif()
+set(LSS_E2E_PYTHON /usr/bin/python3)
+foreach(t ready boot move timing clients options lifecycle pty_churn)
+  add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
+  set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120
+                       ENVIRONMENT "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
+# Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
+set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
 
-# The control API's end-to-end tests (emulator/control's engineer owns control.cmake).
-if(TARGET lss-emu AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
-endif()
+# The control API's end-to-end tests (test_control_*.py, test_faults_*.py).
+include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
 
 # The Python package (python/: its own tests, pip install into a venv, the README's pytest example)
 # and the host-test example (examples/host-test/), run by pytest with the package's plugin.
-if(TARGET lss-emu)
-  set(LSS_PYTEST /usr/bin/python3 -m pytest -q -p no:cacheprovider -p lss_emu.pytest_plugin)
-  set(LSS_PYTEST_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
-  foreach(t emulator control plugin install readme)
-    add_test(NAME python_${t} COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
-    set_tests_properties(python_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
-  endforeach()
-  add_test(NAME example_host_test COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/host-test)
-  set_tests_properties(example_host_test PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
-endif()
+set(LSS_PYTEST /usr/bin/python3 -m pytest -q -p no:cacheprovider -p lss_emu.pytest_plugin)
+set(LSS_PYTEST_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+foreach(t emulator control plugin install readme)
+  add_test(NAME python_${t} COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
+  set_tests_properties(python_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
+endforeach()
+add_test(NAME example_host_test COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/host-test)
+set_tests_properties(example_host_test PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
