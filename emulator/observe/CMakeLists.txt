@@ -4,6 +4,7 @@
 # bus only; nothing below it depends on this.
 add_library(lss_observe STATIC
   line_writer.cpp
+  metrics.cpp
   sniff_record.cpp
   sniffer.cpp
   trace.cpp
