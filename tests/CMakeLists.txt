@@ -17,6 +17,7 @@ add_subdirectory(bus)
 add_subdirectory(physics)
 add_subdirectory(daemon)
 add_subdirectory(io)
+add_subdirectory(observe)
 add_subdirectory(control)
 
 # LSS_UNIT_ONLY (the sanitizer leg of scripts/test.sh) is a build mode, not a

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "emulator/bus/events.hpp"
 #include "emulator/bus/faults.hpp"
 #include "emulator/physics/plant.hpp"
 #include "emulator/time.hpp"
@@ -91,20 +92,51 @@ enum class Direction : std::uint8_t {
   ServosToHost,  ///< the shared servo TX line, the host's RX
 };
 
-/// A tap on the bus (sniffer, trace, record/replay). Every hook has an empty
-/// default; with no observer registered the bus does no extra work.
+/// Kinds of bus events, as bits: what an observer wants (BusObserver::events).
+using EventMask = std::uint16_t;
+inline constexpr EventMask kByteEvents = 1u << 0;
+inline constexpr EventMask kFrameEvents = 1u << 1;
+inline constexpr EventMask kReplyEvents = 1u << 2;
+inline constexpr EventMask kCollisionEvents = 1u << 3;
+inline constexpr EventMask kGarbageEvents = 1u << 4;
+inline constexpr EventMask kPowerEvents = 1u << 5;
+inline constexpr EventMask kBootEvents = 1u << 6;
+inline constexpr EventMask kSafeModeEvents = 1u << 7;
+inline constexpr EventMask kFaultEvents = 1u << 8;
+inline constexpr EventMask kPhysicsEvents = 1u << 9;
+inline constexpr EventMask kAllEvents = 0x3ff;
+
+/// A tap on the bus (sniffer, trace, logs, record/replay, the control
+/// layer). Every hook has an empty default and is called on the bus's thread,
+/// at the virtual time of what it reports (events.hpp). The bus builds only
+/// the events some registered observer wants: with none registered it does
+/// no extra work. Observers may add or remove observers from inside a hook.
 class BusObserver {
  public:
   virtual ~BusObserver() = default;
+  /// The kinds this observer wants, read once by Bus::add_observer.
+  virtual EventMask events() const { return kAllEvents; }
   /// Bytes at the virtual time they finished on their line (what the host
   /// receives, collisions and faults included, for ServosToHost).
   virtual void on_bytes(Direction /*dir*/, std::span<const std::uint8_t> /*bytes*/, TimeUs /*at_us*/) {}
-  /// A frame decoded from the host's bytes at `baud`, at the time its last byte arrived.
-  virtual void on_frame(const protocol::Frame& /*frame*/, std::uint32_t /*baud*/, TimeUs /*at_us*/) {}
-  /// A reply as servo `slot` meant it, and when its first byte starts on the wire (after faults).
-  virtual void on_reply(std::size_t /*slot*/, std::string_view /*text*/, TimeUs /*start_us*/) {}
-  /// Two transmissions overlapped (`slot` is SIZE_MAX for a noise burst).
-  virtual void on_collision(std::size_t /*slot_a*/, std::size_t /*slot_b*/, TimeUs /*at_us*/) {}
+  /// A frame decoded from the host's bytes.
+  virtual void on_frame(const FrameEvent& /*event*/) {}
+  /// A reply a servo queued (its start time is known then), or one a fault dropped.
+  virtual void on_reply(const ReplyEvent& /*event*/) {}
+  /// Two transmissions overlapped.
+  virtual void on_collision(const CollisionEvent& /*event*/) {}
+  /// A run of host bytes the parser discarded.
+  virtual void on_garbage(const GarbageEvent& /*event*/) {}
+  /// A servo was powered on or off.
+  virtual void on_power(const PowerEvent& /*event*/) {}
+  /// A servo's boot silence ended.
+  virtual void on_boot(const BootEvent& /*event*/) {}
+  /// A servo entered safe mode.
+  virtual void on_safe_mode(const SafeModeEvent& /*event*/) {}
+  /// A fault was added, expired or was removed.
+  virtual void on_fault(const FaultEvent& /*event*/) {}
+  /// A physics period ended.
+  virtual void on_physics(const PhysicsEvent& /*event*/) {}
 };
 
 /// What Bus::power does to a servo.

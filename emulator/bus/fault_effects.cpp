@@ -41,14 +41,16 @@ ActiveFault Bus::Impl::add_fault(const FaultSpec& spec) {
   if (spec.kind == FaultKind::Noise) rec.next_noise = now + kNsPerSecond / spec.bytes_per_s;
   faults.push_back(rec);
   reapply(rec.slots);
+  announce_fault(rec.active, FaultChange::Added);
   return rec.active;
 }
 
-bool Bus::Impl::remove_fault(std::string_view id) {
+bool Bus::Impl::remove_fault(std::string_view id, FaultChange change) {
   auto it = std::find_if(faults.begin(), faults.end(), [&](const FaultRec& f) { return f.active.id == id; });
   if (it == faults.end()) return false;
   std::vector<std::size_t> affected = it->slots;
   const bool was_duplicate = it->active.spec.kind == FaultKind::DuplicateId;
+  announce_fault(it->active, change);
   faults.erase(it);
   if (was_duplicate)
     for (std::size_t i : affected) slots[i].servo->set_alias_id(std::nullopt);

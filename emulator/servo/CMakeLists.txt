@@ -3,6 +3,10 @@
 # EEPROM store (lss_eeprom_store) behind the EepromStore interface.
 add_library(lss_servo STATIC
   servo.cpp
+  servo_session.cpp
+  servo_motion.cpp
+  servo_status.cpp
+  servo_queries.cpp
   parameters.cpp
   motion_profile.cpp
   protection.cpp
