@@ -1,10 +1,11 @@
 # tests/e2e: the real daemon through its pty and TCP endpoints, Python 3 +
-# pyserial (/usr/bin/python3, Debian's python3-serial). Label "e2e".
+# pyserial (/usr/bin/python3, Debian's python3-serial). Label "e2e". Every
+# script imports the one harness, lss_harness.py, from this folder (PYTHONPATH).
 set(LSS_E2E_PYTHON /usr/bin/python3)
+set(LSS_E2E_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 foreach(t ready boot move timing clients options lifecycle pty_churn)
   add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
-  set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120
-                       ENVIRONMENT "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONDONTWRITEBYTECODE=1")
+  set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
 endforeach()
 # Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
 set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)

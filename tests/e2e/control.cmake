@@ -1,18 +1,19 @@
 # End-to-end tests of the control API, scenario files and fault injection
 # (tests/e2e/test_control_*.py, test_faults_*.py). Included by
-# tests/e2e/CMakeLists.txt when present. Each file is a unittest script run
-# with /usr/bin/python3 against the built daemon ($LSS_EMU). Timing-sensitive
-# (late replies, boot silence), so they run serially.
+# tests/e2e/CMakeLists.txt, whose LSS_E2E_ENV gives $LSS_EMU and the PYTHONPATH
+# of lss_harness.py. Each file is a unittest script run with /usr/bin/python3
+# against the built daemon. Timing-sensitive (late replies, boot silence), so
+# they run serially.
 include_guard(GLOBAL)
 file(GLOB LSS_CONTROL_E2E_TESTS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_LIST_DIR}/test_control_*.py
   ${CMAKE_CURRENT_LIST_DIR}/test_faults_*.py)
 foreach(script ${LSS_CONTROL_E2E_TESTS})
   get_filename_component(name ${script} NAME_WE)
-  add_test(NAME e2e_${name} COMMAND /usr/bin/python3 ${script})
+  add_test(NAME e2e_${name} COMMAND ${LSS_E2E_PYTHON} ${script})
   set_tests_properties(e2e_${name} PROPERTIES
     LABELS e2e
     RUN_SERIAL TRUE
     TIMEOUT 400
-    ENVIRONMENT "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "${LSS_E2E_ENV}")
 endforeach()

@@ -7,12 +7,10 @@ import os
 import shutil
 import socket
 import subprocess
-import sys
 import tempfile
 import unittest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
-from e2e_support import Daemon, binary, wait_until  # noqa: E402
+from lss_harness import ControlDaemon as Daemon, binary, wait_until
 
 
 class ControlApi(unittest.TestCase):

@@ -5,12 +5,10 @@ rejected at start with one line naming the entry and the field (exit 2)."""
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import unittest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
-from e2e_support import Daemon, binary, wait_until  # noqa: E402
+from lss_harness import ControlDaemon as Daemon, binary, wait_until
 
 TIMELINE = """
 # servo 1 drops its replies from 1.0 s to 3.0 s; servo 2 from 2.0 s until removed at 4.0 s;

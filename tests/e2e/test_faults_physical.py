@@ -5,13 +5,10 @@ safe mode 3; brownout (supply low) → QV low and safe mode 2; power cycle →
 silence for the boot delay, then answers with the session lost; external
 torque → a limp joint moves. Removing the cause (and a RESET for a latched
 safe mode) restores normal behaviour."""
-import os
-import sys
 import time
 import unittest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
-from e2e_support import Daemon, wait_until  # noqa: E402
+from lss_harness import ControlDaemon as Daemon, wait_until
 
 BOOT_S = 1.0
 

@@ -4,12 +4,9 @@ real pty. Each kind changes what the host sees, and removing it restores normal
 behaviour: drop → timeout, corrupt → malformed reply, delay → late reply,
 truncate → no final \\r, noise → bytes nobody asked for, silent → commands
 ignored, duplicate_id → collided replies, encoder_offset → QD off."""
-import os
-import sys
 import unittest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "control"))
-from e2e_support import Daemon, wait_until  # noqa: E402
+from lss_harness import ControlDaemon as Daemon, wait_until
 
 
 class WireFaults(unittest.TestCase):

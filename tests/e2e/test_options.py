@@ -7,7 +7,7 @@ import tempfile
 import time
 import unittest
 
-from lss_harness import Daemon, StartFailed, run_cli
+from lss_harness import Daemon, run_cli
 
 
 class BadOptions(unittest.TestCase):
