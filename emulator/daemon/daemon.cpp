@@ -295,7 +295,7 @@ class Daemon final : public App {
     double boot = options_.boot_delay_s;
     if (b.pty) {
       log_->info("ready: talk to it with pyserial (servos answer {:.2f} s after start):", boot);
-      log_->info("  python3 -c \"import serial,time; s=serial.Serial('{}', {}, timeout=0.1); time.sleep({:.2f}); "
+      log_->info("  /usr/bin/python3 -c \"import serial,time; s=serial.Serial('{}', {}, timeout=0.1); time.sleep({:.2f}); "
                  "s.write(b'#{}QD\\r'); print(s.read_until(b'\\r'))\"",
                  b.pty->link_path(), b.options.baud, boot, id);
       log_->info("  or: picocom -b {} --echo {}   (type #{}QD and Enter; quit with Ctrl-A Ctrl-X)", b.options.baud,
