@@ -23,6 +23,7 @@
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/write_behind_store.hpp"
 #include "emulator/io/pty.hpp"
+#include "emulator/io/rfc2217.hpp"
 #include "emulator/io/tcp.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/physics/servo_model.hpp"
@@ -64,6 +65,7 @@ struct BusRuntime {
   std::unique_ptr<BusDriver> driver;
   std::unique_ptr<io::PtyEndpoint> pty;
   std::unique_ptr<io::TcpEndpoint> tcp;
+  std::unique_ptr<io::Rfc2217Endpoint> rfc2217;
   std::unique_ptr<EventLog> event_log;  ///< boots, safe mode: logged as the bus announces them
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
 };
@@ -95,6 +97,7 @@ class Daemon final : public App {
     for (auto& b : buses_) {
       if (b->pty) b->pty->start();
       if (b->tcp) b->tcp->start();
+      if (b->rfc2217) b->rfc2217->start();
       b->driver->start(start_);
     }
     attach_extensions();
@@ -199,10 +202,31 @@ class Daemon final : public App {
       subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name,
                                     rt->tcp->local_address(), bo.baud);
     }
+    if (!bo.rfc2217.empty()) build_rfc2217(*rt);
     bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
                   bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
                   options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
     buses_.push_back(std::move(rt));
+  }
+
+  // The RFC 2217 endpoint: a client's bytes are heard at the baud it set, as the pty's termios baud.
+  void build_rfc2217(BusRuntime& rt) {
+    BusRuntime* raw = &rt;
+    auto a = parse_listen_address(rt.options.rfc2217, "rfc2217", options_.allow_remote);
+    io::asio::ip::tcp::endpoint ep(io::asio::ip::make_address(a.host), a.port);
+    try {
+      rt.rfc2217 = std::make_unique<io::Rfc2217Endpoint>(
+          io_, ep, rt.options.baud, subsystem_logger("rfc2217"),
+          [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+            check_baud(*raw, baud);
+            raw->driver->host_input(bytes, baud);
+          });
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
+    }
+    rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->rfc2217->send(b); });
+    subsystem_logger("rfc2217")->info("bus {}: {} (Telnet COM-PORT-OPTION; the client's baud applies)",
+                                      rt.options.name, rt.rfc2217->url());
   }
 
   std::unique_ptr<physics::Plant> make_plant(const BusOptions& bo) {
@@ -267,6 +291,7 @@ class Daemon final : public App {
     const BusRuntime& first = *buses_.front();
     if (first.pty) j["pty"] = first.pty->link_path();
     if (first.tcp) j["tcp"] = first.tcp->local_address();
+    if (first.rfc2217) j["rfc2217"] = first.rfc2217->url();
     for (const auto& [k, v] : ready_extra_) j[k] = v;
     if (buses_.size() > 1) {
       nlohmann::ordered_json arr = nlohmann::ordered_json::array();
@@ -275,6 +300,7 @@ class Daemon final : public App {
         e["name"] = b->options.name;
         if (b->pty) e["pty"] = b->pty->link_path();
         if (b->tcp) e["tcp"] = b->tcp->local_address();
+        if (b->rfc2217) e["rfc2217"] = b->rfc2217->url();
         arr.push_back(e);
       }
       j["buses"] = arr;
@@ -308,6 +334,9 @@ class Daemon final : public App {
     } else if (b.tcp) {
       log_->info("ready: talk to it with pyserial: serial.serial_for_url('socket://{}', timeout=0.1)",
                  b.tcp->local_address());
+    } else if (b.rfc2217) {
+      log_->info("ready: talk to it with pyserial: serial.serial_for_url('{}', baudrate={}, timeout=0.1)",
+                 b.rfc2217->url(), b.options.baud);
     }
     log_->info("Ctrl-C stops it (EEPROMs are kept in {})", options_.state_dir);
   }
@@ -318,6 +347,7 @@ class Daemon final : public App {
     for (auto& fn : shutdown_hooks_) fn();
     for (auto& b : buses_) {
       if (b->tcp) b->tcp->close();
+      if (b->rfc2217) b->rfc2217->close();
       b->driver->sync();  // what is due goes out before the endpoints close
       b->driver->stop();
       if (b->pty) b->pty->close();

@@ -30,6 +30,7 @@
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/command.hpp"
+#include "protocol/parameters.hpp"
 
 namespace lss::daemon {
 namespace {
@@ -316,6 +317,10 @@ const OptionDef kOptions[] = {
      }},
     {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint (port 0 picks one)", .default_text = "off",
      .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); }},
+    {.key = "rfc2217", .type_name = "HOST:PORT",
+     .help = "RFC 2217 (Telnet COM port) endpoint, pyserial's rfc2217://HOST:PORT; the client's baud applies "
+             "(port 0 picks one)",
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.rfc2217 = as_address(in); }},
     {.key = "control", .type_name = "HOST:PORT", .help = "HTTP/JSON control API (port 0 picks one)",
      .default_text = "off", .top = [](const Input& in, Options& o) { o.control = as_address(in); }},
     {.key = "servos", .type_name = "LIST", .help = "IDs on the bus, e.g. 0-5,10 ",
@@ -503,7 +508,7 @@ void load_table(const toml::table& root, const std::string& file, Options& opts)
 
 }  // namespace
 
-std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::spec_of(protocol::Cmd::CId).max); }
+std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::kParams[protocol::param_index("id")].max); }
 
 std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key) {
   const int max_id = max_bus_id();
@@ -592,13 +597,15 @@ void finalize(Options& opts) {
     if (!names.insert(b.name).second) fail_at(b.origin, "name", bp, "\"" + b.name + "\"", "two buses with this name");
     if (!b.pty.empty() && !ptys.insert(b.pty).second)
       fail_at(b.origin, "pty", bp, "\"" + b.pty + "\"", "two buses use this pty");
-    if (!b.tcp.empty()) {
-      auto it = b.origin.find("tcp");
-      auto a = parse_listen_address(b.tcp, it != b.origin.end() ? it->second.where : bp + "tcp", opts.allow_remote);
-      if (a.port != 0 && !tcps.insert(b.tcp).second) fail_at(b.origin, "tcp", bp, "\"" + b.tcp + "\"", "two buses use it");
+    for (const auto& [key, address] : {std::pair{"tcp", &b.tcp}, std::pair{"rfc2217", &b.rfc2217}}) {
+      if (address->empty()) continue;
+      auto it = b.origin.find(key);
+      auto a = parse_listen_address(*address, it != b.origin.end() ? it->second.where : bp + key, opts.allow_remote);
+      if (a.port != 0 && !tcps.insert(*address).second)
+        fail_at(b.origin, key, bp, "\"" + *address + "\"", "two endpoints use it");
     }
-    if (b.pty.empty() && b.tcp.empty())
-      fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty or a tcp address");
+    if (b.pty.empty() && b.tcp.empty() && b.rfc2217.empty())
+      fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty, a tcp or an rfc2217 address");
     if (b.ids.empty()) fail_at(b.origin, "servos", bp, "[]", "a bus needs at least one servo");
     // One entry per ID, in ID order; file entries refine the defaults.
     std::vector<ServoOptions> full;

@@ -62,6 +62,7 @@ struct BusOptions {
   std::string name = "bus0";              ///< also the state subdirectory
   std::string pty = "/tmp/ttyLSS0";       ///< empty: no pty
   std::string tcp;                        ///< "HOST:PORT"; empty: no TCP endpoint
+  std::string rfc2217;                    ///< RFC 2217 (Telnet COM port) "HOST:PORT"; empty: none
   std::uint32_t baud = 115200;            ///< factory baud of every servo
   std::string model = "LSS-ST1";          ///< default model of its servos
   std::vector<std::uint8_t> ids = {0, 1, 2, 3, 4, 5};

@@ -27,4 +27,7 @@ if(TARGET lss-emu)
   endforeach()
   add_test(NAME example_host_test COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/host-test)
   set_tests_properties(example_host_test PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
+  # RFC 2217 through pyserial's own client (rfc2217://), written with the package's fixtures.
+  add_test(NAME e2e_rfc2217 COMMAND ${LSS_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/test_rfc2217.py)
+  set_tests_properties(e2e_rfc2217 PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
 endif()
