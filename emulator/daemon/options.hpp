@@ -91,7 +91,7 @@ struct Options {
   Origins origin;                         ///< where its top-level keys were set
 };
 
-/// The highest ID a servo on a bus may have (the CID row's range: 0..250).
+/// The highest ID a servo on a bus may have (the "id" parameter's range, as CID allows: 250).
 std::uint8_t max_bus_id();
 
 /// Parses an ID list such as "0-5,10" (IDs 0..max_bus_id(), no duplicates). Throws ConfigError naming `key`.
