@@ -1,0 +1,182 @@
+// Fuzz target: a whole bus in virtual time with the KinematicPlant. The input
+// decodes into a bus (servos, baud, timing) and a timeline of host bytes at
+// arbitrary times and bauds interleaved with control actions (faults, power,
+// environment). Checked, not just "no crash": the host line's bytes all
+// accounted for, the counters consistent with what the sink saw, every
+// reply well-formed unless a fault, a power cut or a collision explains it,
+// and every EEPROM image the servos save valid by the parameter table.
+#include <algorithm>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "emulator/bus/bus.hpp"
+#include "emulator/bus/kinematic_plant.hpp"
+#include "emulator/servo/eeprom.hpp"
+#include "fuzz/fuzz_check.hpp"
+#include "protocol/bauds.hpp"
+#include "protocol/parameters.hpp"
+
+namespace {
+
+using namespace lss;
+
+constexpr std::size_t kMaxHostBytes = 2048;      // bounds the run's virtual length
+constexpr TimeUs kMaxStepUs = 200'000;
+
+// A MemoryEepromStore that checks every image a servo saves.
+class CheckingStore final : public servo::EepromStore {
+ public:
+  std::optional<servo::EepromImage> load(std::uint32_t serial) override { return inner_.load(serial); }
+  void save(std::uint32_t serial, const servo::EepromImage& image) override {
+    for (const auto& entry : image) {
+      const auto* row = std::find_if(protocol::kParams.begin(), protocol::kParams.end(),
+                                     [&](const protocol::ParamSpec& p) { return p.key == entry.first; });
+      LSS_FUZZ_CHECK(row != protocol::kParams.end());  // a key the table knows
+      LSS_FUZZ_CHECK(protocol::param_value_ok(*row, entry.second));
+    }
+    LSS_FUZZ_CHECK(image.count("id") == 1 && image.count("baud") == 1);
+    inner_.save(serial, image);
+  }
+
+ private:
+  servo::MemoryEepromStore inner_;
+};
+
+// Replies as a servo formats them: '*', digits, printable text, '\r'.
+bool well_formed_replies(const std::vector<std::uint8_t>& out) {
+  std::size_t i = 0;
+  while (i < out.size()) {
+    if (out[i++] != '*') return false;
+    std::size_t digits = 0;
+    while (i < out.size() && out[i] >= '0' && out[i] <= '9') ++i, ++digits;
+    if (digits == 0 || digits > 3) return false;
+    std::size_t text = 0;
+    while (i < out.size() && out[i] != '\r') {
+      if (out[i] < 0x20 || out[i] > 0x7e || out[i] == '*') return false;
+      ++i, ++text;
+    }
+    if (i == out.size() || text == 0) return false;
+    ++i;  // '\r'
+  }
+  return true;
+}
+
+std::uint32_t pick_baud(fuzz::Input& in) {
+  const auto& bauds = protocol::kSupportedBauds;
+  return bauds[in.byte() % bauds.size()];
+}
+
+struct Run {
+  bool explained = false;  // a fault or a power cut may leave a reply malformed
+  std::size_t host_bytes = 0;
+  bool host_at_other_baud = false;
+};
+
+void add_fault(bus::Bus& b, fuzz::Input& in, TimeUs now, Run& run) {
+  const auto kinds = bus::all_fault_kinds();
+  bus::FaultSpec f;
+  f.kind = kinds[in.byte() % kinds.size()];
+  if (in.byte() & 1) f.servo = static_cast<std::uint8_t>(in.byte() % 8);
+  f.probability = in.byte() / 255.0;
+  if (in.byte() & 1) f.duration_us = static_cast<TimeUs>(in.u16()) * 100;
+  f.bit_flips = 1 + in.byte() % 70;  // beyond the limit now and then: refused
+  f.delay_ms = in.byte() % 300;
+  f.bytes_per_s = static_cast<std::int32_t>(in.u16());
+  f.torque_mnm = static_cast<std::int16_t>(in.u16()) * 4;
+  f.watts = in.byte() * 5.0;
+  f.offset_ddeg = static_cast<std::int16_t>(in.u16());
+  f.as_id = in.byte();
+  try {
+    b.add_fault(f, now);
+    run.explained = true;
+  } catch (const std::invalid_argument&) {
+    // refused with a message naming the field: what the API answers 400 to
+  }
+}
+
+void action(bus::Bus& b, fuzz::Input& in, TimeUs now, Run& run) {
+  switch (in.byte() % 6) {
+    case 0:
+      add_fault(b, in, now, run);
+      break;
+    case 1:
+      if (in.byte() & 1) {
+        b.clear_faults(now);
+      } else {
+        b.remove_fault("f" + std::to_string(in.byte() % 8), now);
+      }
+      break;
+    case 2: {
+      const auto a = static_cast<bus::PowerAction>(in.byte() % 3);
+      if (a != bus::PowerAction::On) run.explained = true;
+      b.power(in.byte() % b.servo_count(), a, now);
+      break;
+    }
+    case 3:
+      b.set_supply_mv(static_cast<std::int32_t>(in.u16() % 20000), now);
+      break;
+    case 4:
+      b.set_ambient_dc(static_cast<std::int32_t>(in.u16() % 1500) - 400, now);
+      break;
+    default:
+      b.set_external_torque_mnm(in.byte() % b.servo_count(), static_cast<std::int16_t>(in.u16()), now);
+      break;
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  fuzz::Input in(std::span<const std::uint8_t>(data, size));
+  bus::BusConfig cfg;
+  cfg.baud = pick_baud(in);
+  cfg.timing = in.byte() & 1 ? bus::Timing::Fast : bus::Timing::Real;
+  cfg.boot_delay_us = static_cast<TimeUs>(in.byte() % 4) * 10'000;
+  cfg.seed = in.byte();
+  const std::size_t n = 1 + in.byte() % 4;
+  for (std::size_t i = 0; i < n; ++i) cfg.servos.push_back({static_cast<std::uint8_t>(i), "LSS-ST1", 0});
+  CheckingStore store;
+  bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(n), store, 0);
+  std::vector<std::uint8_t> out;
+  b.set_output_sink([&](std::span<const std::uint8_t> bytes, TimeUs) {
+    out.insert(out.end(), bytes.begin(), bytes.end());
+    LSS_FUZZ_CHECK(out.size() < (1u << 22));  // bounded output for bounded input
+  });
+
+  Run run;
+  TimeUs now = 0;
+  while (!in.empty()) {
+    now += static_cast<TimeUs>(in.u16()) * 4 % kMaxStepUs;
+    const std::uint8_t op = in.byte();
+    if (op < 160) {
+      auto bytes = in.bytes(64);
+      if (run.host_bytes + bytes.size() > kMaxHostBytes) break;
+      std::uint32_t baud = cfg.baud;
+      if (op < 16) {
+        baud = pick_baud(in);
+        if (baud != cfg.baud) run.host_at_other_baud = true;
+      }
+      b.host_write(bytes, now, baud);
+      run.host_bytes += bytes.size();
+    } else {
+      action(b, in, now, run);
+    }
+    b.advance_to(now);
+  }
+  // Long enough for every host byte (2 KiB at 9600 baud) and every delayed reply.
+  now += 3'000'000;
+  b.advance_to(now);
+
+  const bus::BusCounters& c = b.counters();
+  LSS_FUZZ_CHECK(c.bytes_in + c.host_bytes_overflowed == run.host_bytes);
+  LSS_FUZZ_CHECK(c.bytes_out == out.size());
+  LSS_FUZZ_CHECK(c.frames_in <= c.bytes_in);
+  LSS_FUZZ_CHECK(c.garbage_bytes <= c.bytes_in);
+  LSS_FUZZ_CHECK(c.replies_corrupted <= c.replies_out + c.collisions * n);
+  if (!run.explained && c.collisions == 0 && c.replies_corrupted == 0 && !run.host_at_other_baud)
+    LSS_FUZZ_CHECK(well_formed_replies(out));
+  return 0;
+}
