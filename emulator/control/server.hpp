@@ -26,9 +26,6 @@ struct ServerOptions {
   std::string token;                      ///< non-empty: every request needs `Authorization: Bearer <token>` (else 401)
 };
 
-/// Parses "HOST:PORT" ("127.0.0.1:0", "[::1]:8080", "localhost:0"). Throws std::invalid_argument.
-std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text);
-
 class Session;
 
 /// The HTTP server of one daemon (serves every bus of its Api).

@@ -83,7 +83,9 @@ class Servo {
   /// hears the host's baud). The servo ignores it unless listening and addressed.
   void on_frame(const protocol::Frame& frame, TimeUs now_us, const ReplyFn& reply);
 
-  /// Timers (end of boot, DEFAULT/UPDATE expiry ...). Cheap when nothing is due.
+  /// The one timer: the end of the boot silence (power-on, RESET, DEFAULT +
+  /// CONFIRM). A pending DEFAULT/UPDATE does not expire; the next command other
+  /// than CONFIRM cancels it. Cheap when nothing is due.
   void tick(TimeUs now_us);
   /// Next time tick() has something to do, or kNever.
   TimeUs next_deadline_us() const;
@@ -98,6 +100,9 @@ class Servo {
   /// Fault hooks.
   void set_alias_id(std::optional<std::uint8_t> alias);
   void set_encoder_offset_ddeg(std::int32_t offset_ddeg);
+
+  /// What Q1 answers now (0 none, 1 current, 2 voltage, 3 temperature); cheap.
+  std::int32_t safe_mode_reason() const;
 
   /// State for the control API, as of the last frame/tick/control call (queries
   /// are answered from the same state).
