@@ -10,6 +10,7 @@
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/api.hpp"
+#include "emulator/control/auth.hpp"
 #include "emulator/control/bus_target.hpp"
 #include "emulator/control/scenario.hpp"
 #include "emulator/control/server.hpp"
@@ -89,6 +90,7 @@ void attach(daemon::App& app) {
     so.host = host;
     so.port = port;
     so.allow_remote = opts.allow_remote;
+    if (!opts.control_token_file.empty()) so.token = read_token_file(opts.control_token_file);
     c->api = std::make_unique<Api>(c->target_ptrs);
     c->server = std::make_unique<ControlServer>(app.io(), *c->api, so);
     c->server->start();

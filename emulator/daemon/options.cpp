@@ -227,6 +227,11 @@ const OptionDef kOptions[] = {
      .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); }},
     {.key = "allow_remote", .help = "permit non-loopback listen addresses",
      .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); }},
+    {.key = "control_token_file", .type_name = "FILE",
+     .help = "the control API requires 'Authorization: Bearer <the file's token>'", .default_text = "none",
+     .top = [](const Input& in, Options& o) { o.control_token_file = as_string(in); }},
+    {.key = "no_auth", .help = "with --allow-remote: run the control API without a token (anyone who reaches it drives the bus)",
+     .top = [](const Input& in, Options& o) { o.no_auth = as_bool(in); }},
     {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
      .default_of = [](const Options& d) { return d.log_level; },
      .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
@@ -433,6 +438,12 @@ void finalize(Options& opts) {
   if (!opts.control.empty()) {
     auto it = opts.origin.find("control");
     parse_listen_address(opts.control, it != opts.origin.end() ? it->second.where : "control", opts.allow_remote);
+  }
+  if (opts.allow_remote && !opts.control.empty() && opts.control_token_file.empty() && !opts.no_auth) {
+    auto it = opts.origin.find("allow_remote");
+    throw ConfigError((it != opts.origin.end() ? it->second.where : std::string("--allow-remote")) +
+                      ": the control API would take orders from the network without a token: give "
+                      "--control-token-file FILE (or --no-auth to run it open)");
   }
   if (opts.buses.empty()) throw ConfigError("config: no bus defined");
   std::set<std::string> names, ptys, tcps;

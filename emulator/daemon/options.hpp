@@ -81,6 +81,8 @@ struct Options {
   std::string state_dir;                  ///< EEPROM files (per-bus subdirectory); see default_state_dir()
   std::uint64_t seed = bus::kDefaultSeed; ///< seed of every random choice
   bool allow_remote = false;              ///< permit non-loopback listen addresses
+  std::string control_token_file;         ///< the control API's bearer token is in this file; empty: no token
+  bool no_auth = false;                   ///< allow_remote without a token, explicitly
   std::string log_level = "info";
   bool list_commands = false;
   bus::Timing timing = bus::Timing::Real;
