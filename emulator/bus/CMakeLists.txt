@@ -6,11 +6,15 @@ add_library(lss_eeprom_store STATIC ${CMAKE_CURRENT_SOURCE_DIR}/../servo/eeprom_
 target_include_directories(lss_eeprom_store PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_eeprom_store PUBLIC nlohmann_json::nlohmann_json)
 
+# The fault-kind table and the named limits (std only): read by the bus and the control plane.
+add_library(lss_faults STATIC faults.cpp)
+target_include_directories(lss_faults PUBLIC ${LSS_INCLUDE_ROOT})
+
 add_library(lss_kinematic_plant STATIC kinematic_plant.cpp)
 target_include_directories(lss_kinematic_plant PUBLIC ${LSS_INCLUDE_ROOT})
 
 if(TARGET lss_servo AND TARGET lss_protocol)
-  add_library(lss_bus STATIC bus.cpp faults.cpp)
+  add_library(lss_bus STATIC bus.cpp)
   target_include_directories(lss_bus PUBLIC ${LSS_INCLUDE_ROOT})
-  target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant)
+  target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant lss_faults)
 endif()

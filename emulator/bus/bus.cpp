@@ -467,7 +467,7 @@ struct Bus::Impl {
     if (spec.servo) {
       for (std::size_t i = 0; i < slots.size(); ++i)
         if (slots[i].servo->session_id() == *spec.servo) rec.slots.push_back(i);
-      if (rec.slots.empty()) throw std::invalid_argument("servo: no servo with ID " + std::to_string(*spec.servo) + " on the bus");
+      if (rec.slots.empty()) throw FieldError("servo", "no servo with ID " + std::to_string(*spec.servo) + " on the bus");
     } else {
       for (std::size_t i = 0; i < slots.size(); ++i) rec.slots.push_back(i);
     }

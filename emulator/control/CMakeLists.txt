@@ -12,7 +12,7 @@ add_library(lss_control STATIC
 )
 target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control
-  PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
+  PUBLIC lss_faults nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
   PRIVATE PkgConfig::TOMLPP CLI11::CLI11)
 
 if(TARGET lss_bus)

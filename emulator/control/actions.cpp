@@ -30,7 +30,7 @@ std::shared_ptr<spdlog::logger> control_logger() {
 }
 
 std::string describe(const bus::FaultSpec& spec) {
-  const auto& info = fault_kind_info(spec.kind);
+  const auto& info = bus::fault_kind_info(spec.kind);
   std::ostringstream out;
   out << info.name;
   if (spec.servo) out << " servo " << int(*spec.servo);

@@ -33,7 +33,7 @@ std::optional<std::uint8_t> parse_servo_id(std::string_view s) {
   unsigned v = 0;
   if (s.empty() || s.size() > 3) return std::nullopt;
   auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || ptr != s.data() + s.size() || v > 253) return std::nullopt;
+  if (ec != std::errc() || ptr != s.data() + s.size() || v > bus::kMaxServoId) return std::nullopt;
   return static_cast<std::uint8_t>(v);
 }
 
@@ -130,7 +130,7 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
       return {200, list, {}};
     }
     auto id = parse_servo_id(parts[first + 1]);
-    if (!id) return error(404, "no servo '" + escape_for_log(parts[first + 1]) + "' (IDs are 0-253)");
+    if (!id) return error(404, "no servo '" + escape_for_log(parts[first + 1]) + "' (IDs are 0-" + std::to_string(bus::kMaxServoId) + ")");
     if (n == 2) {
       if (method != "GET") return not_allowed("GET");
       bus.sync_now_us();
@@ -176,7 +176,7 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
         return {200, list, {}};
       }
       if (method == "POST") {
-        bus::FaultSpec spec = parse_fault_spec(parse_body(body));
+        bus::FaultSpec spec = parse_fault_spec(parse_body(body), bus.baud());
         TimeUs now = bus.sync_now_us();
         if (spec.servo && !bus.slot_of(*spec.servo))
           return error(404, "field 'servo': no servo with ID " + std::to_string(*spec.servo) + " on bus '" + bus.name() + "'");

@@ -83,7 +83,7 @@ void attach(daemon::App& app) {
 
   if (!opts.scenario.empty()) {
     std::vector<ScenarioBusInfo> infos;
-    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids});
+    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids, app.bus_options(i).baud});
     c->scenario = std::make_unique<Scenario>(Scenario::load_file(opts.scenario, infos));
     control_logger()->info("scenario {}: {} event(s) loaded", opts.scenario, c->scenario->events().size());
     c->timer = std::make_unique<ScenarioTimer>(app.io(), *c->scenario, c->target_ptrs, [&app] { return app.sync_now_us(0); });

@@ -1,25 +1,9 @@
 // ControlTarget over lss::bus::Bus (see bus_target.hpp).
 #include "emulator/control/bus_target.hpp"
 
-#include <stdexcept>
-
 #include "emulator/servo/servo.hpp"
 
 namespace lss::control {
-namespace {
-
-std::string_view power_state_name(servo::PowerState s) {
-  switch (s) {
-    case servo::PowerState::Off: return "off";
-    case servo::PowerState::Booting: return "booting";
-    case servo::PowerState::Serial: return "serial";
-    case servo::PowerState::Rc: return "rc";
-    case servo::PowerState::FirmwareUpdate: return "firmware_update";
-  }
-  return "unknown";
-}
-
-}  // namespace
 
 BusTarget::BusTarget(bus::Bus& bus, std::function<TimeUs()> sync_now_us, std::function<void()> changed)
     : bus_(bus), sync_(std::move(sync_now_us)), changed_(std::move(changed)) {}
@@ -38,26 +22,9 @@ std::optional<RealTimeReport> BusTarget::real_time() const {
 }
 
 ServoView BusTarget::servo(std::size_t slot) const {
-  const servo::ServoSnapshot s = bus_.servo(slot).snapshot();
   ServoView v;
+  static_cast<servo::ServoSnapshot&>(v) = bus_.servo(slot).snapshot();
   v.slot = slot;
-  v.id = s.id;
-  v.model = s.model;
-  v.serial = s.serial;
-  v.powered = s.powered;
-  v.power_state = std::string(power_state_name(s.power_state));
-  v.mode = s.mode;
-  v.status = s.status;
-  v.safe_mode_reason = s.safe_mode_reason;
-  v.position_ddeg = s.position_ddeg;
-  v.target_ddeg = s.target_ddeg;
-  v.velocity_ddeg_s = s.velocity_ddeg_s;
-  v.current_ma = s.current_ma;
-  v.voltage_mv = s.voltage_mv;
-  v.temperature_dc = s.temperature_dc;
-  v.led = s.led;
-  v.session = s.session;
-  v.eeprom = s.eeprom;
   return v;
 }
 
@@ -77,10 +44,7 @@ std::optional<std::size_t> BusTarget::slot_of(std::uint8_t id) const {
 }
 
 void BusTarget::power(std::size_t slot, PowerAction action, TimeUs now_us) {
-  bus::PowerAction a = action == PowerAction::Off ? bus::PowerAction::Off
-                       : action == PowerAction::On ? bus::PowerAction::On
-                                                   : bus::PowerAction::Cycle;
-  bus_.power(slot, a, now_us);
+  bus_.power(slot, action, now_us);
   changed();
 }
 
@@ -90,10 +54,7 @@ void BusTarget::set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs n
   changed();
 }
 
-Environment BusTarget::environment() const {
-  const auto& e = bus_.environment();
-  return {e.supply_mv, e.ambient_dc};
-}
+Environment BusTarget::environment() const { return bus_.environment(); }
 
 void BusTarget::set_environment(const EnvironmentChange& change, TimeUs now_us) {
   if (change.supply_mv) bus_.set_supply_mv(*change.supply_mv, now_us);
@@ -106,13 +67,8 @@ bus::ActiveFault BusTarget::add_fault(const bus::FaultSpec& spec, TimeUs now_us)
     bus::ActiveFault f = bus_.add_fault(spec, now_us);
     changed();
     return f;
-  } catch (const std::invalid_argument& e) {
-    // The engine's messages start with the field: "probability: must be ...".
-    std::string what = e.what();
-    auto colon = what.find(": ");
-    if (colon != std::string::npos && colon > 0 && what.find(' ') > colon)
-      throw TargetError("field '" + what.substr(0, colon) + "': " + what.substr(colon + 2));
-    throw TargetError(what);
+  } catch (const bus::FieldError& e) {
+    throw TargetError("field '" + e.field() + "': " + e.reason());
   }
 }
 

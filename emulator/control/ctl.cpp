@@ -86,6 +86,31 @@ void print_object(std::ostream& out, const Json& j, const std::string& indent = 
   }
 }
 
+std::string param_text(const bus::FaultParam& p) {
+  std::string s = std::string(p.name) + " " + bus::fault_param_range_text(p);
+  if (!p.unit.empty()) s += " " + std::string(p.unit);
+  if (p.required) s += " required";
+  else if (p.default_value) s += " default " + dump(p.integer ? Json(static_cast<long long>(*p.default_value)) : Json(*p.default_value));
+  return s;
+}
+
+/// `ctl kinds`: every kind of the fault-kind table, then the fields every kind has.
+void print_kinds(std::ostream& out) {
+  std::vector<std::vector<std::string>> rows{{"KIND", "ACTS_ON", "PARAMETERS", "WHAT"}};
+  for (const auto& k : bus::fault_kinds()) {
+    std::string ps;
+    for (const auto& p : k.params) ps += (ps.empty() ? "" : "; ") + param_text(p);
+    if (k.servo == bus::FaultServo::Required) ps += (ps.empty() ? "" : "; ") + std::string("needs --servo");
+    if (k.servo == bus::FaultServo::Forbidden) ps += (ps.empty() ? "" : "; ") + std::string("whole bus: no --servo");
+    if (!k.per_event) ps += (ps.empty() ? "" : "; ") + std::string("steady: probability 1");
+    rows.push_back({std::string(k.name), std::string(bus::acts_on_name(k.acts_on)), ps.empty() ? "-" : ps, std::string(k.doc)});
+  }
+  print_table(out, rows);
+  out << "\nevery kind:";
+  for (const auto& p : bus::common_fault_params()) out << "\n  " << param_text(p) << ": " << p.doc;
+  out << '\n';
+}
+
 /// A --param k=v value: a number when it reads as one, else a string.
 Json param_value(const std::string& text) {
   Json j = Json::parse(text, nullptr, false);
@@ -151,7 +176,7 @@ int run_ctl(int argc, char** argv) {
   app.add_option("--control,-c", url, "control URL, e.g. http://127.0.0.1:7070 (default: $LSS_EMU_CONTROL)");
   app.add_option("--bus", bus, "bus name when the daemon runs several (default: the first)");
   app.add_flag("--json", json_out, "print the API's JSON instead of a table");
-  app.add_option("--timeout-ms", timeout_ms, "give up after this long")->check(CLI::Range(1u, 600000u));
+  app.add_option("--timeout-ms", timeout_ms, "give up on the daemon after this long")->capture_default_str()->check(CLI::Range(1u, 600000u));
 
   std::string method = "GET", path, body;
   enum class Show { Servos, Servo, Faults, Fault, Object, Removed } show = Show::Object;
@@ -159,13 +184,13 @@ int run_ctl(int argc, char** argv) {
   auto* servos = app.add_subcommand("servos", "every servo's state");
   auto* servo = app.add_subcommand("servo", "one servo's full state (session and EEPROM too)");
   int servo_id = 0;
-  servo->add_option("ID", servo_id, "servo ID")->required()->check(CLI::Range(0, 253));
+  servo->add_option("ID", servo_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
 
   auto* power = app.add_subcommand("power", "power a servo off, on, or cycle it (boot silence, session lost)");
   std::string power_action;
   int power_id = 0;
   power->add_option("ACTION", power_action, "off, on or cycle")->required()->check(CLI::IsMember({"off", "on", "cycle"}));
-  power->add_option("ID", power_id, "servo ID")->required()->check(CLI::Range(0, 253));
+  power->add_option("ID", power_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
 
   auto* mode = app.add_subcommand("mode", "store a servo's mode (the button menu): in force after a power cycle");
   std::string mode_name;
@@ -173,7 +198,7 @@ int run_ctl(int argc, char** argv) {
   mode->add_option("MODE", mode_name, "serial, rc_position or rc_wheel")
       ->required()
       ->check(CLI::IsMember({"serial", "rc_position", "rc_wheel"}));
-  mode->add_option("ID", mode_id, "servo ID")->required()->check(CLI::Range(0, 253));
+  mode->add_option("ID", mode_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
 
   auto* env = app.add_subcommand("env", "show, or set, the supply voltage and ambient temperature");
   std::optional<int> supply_mv, ambient_dc;
@@ -200,7 +225,9 @@ int run_ctl(int argc, char** argv) {
 
   auto* busc = app.add_subcommand("bus", "baud, wire counters, real-time figures");
   auto* health = app.add_subcommand("health", "is the daemon up");
-  auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters (offline)");
+  auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters, units and ranges (offline)");
+  bool kinds_markdown = false;
+  kinds->add_flag("--markdown", kinds_markdown, "print the Markdown table of README.md and docs/control-api.md");
 
   try {
     app.parse(args);
@@ -209,17 +236,8 @@ int run_ctl(int argc, char** argv) {
   }
 
   if (kinds->parsed()) {
-    std::vector<std::vector<std::string>> rows{{"KIND", "PARAMETERS", "WHAT"}};
-    for (const auto& k : fault_kinds()) {
-      std::string ps;
-      for (const auto& p : k.params) {
-        ps += (ps.empty() ? "" : ", ") + std::string(p.name);
-        if (p.default_value) ps += "=" + (p.integer ? std::to_string(static_cast<long long>(*p.default_value)) : std::to_string(*p.default_value));
-      }
-      if (k.needs_servo) ps += (ps.empty() ? "" : ", ") + std::string("needs --servo");
-      rows.push_back({std::string(k.name), ps.empty() ? "-" : ps, std::string(k.doc)});
-    }
-    print_table(std::cout, rows);
+    if (kinds_markdown) std::cout << bus::fault_kinds_markdown();
+    else print_kinds(std::cout);
     return 0;
   }
   if (url.empty()) {

@@ -1,9 +1,8 @@
-// JSON mapping and validation of the control API (see json.hpp). The limits
-// below are API limits (what a request may ask for), not physical facts: the
-// physics decides what a fault does; these only keep requests sane.
+// JSON mapping and validation of the control API (see json.hpp). Every limit
+// comes from the bus layer: the fault-kind table (bus/faults.hpp) and the
+// environment's ranges (bus/limits.hpp); this file only maps JSON to them.
 #include "emulator/control/json.hpp"
 
-#include <array>
 #include <cmath>
 #include <string>
 
@@ -12,45 +11,12 @@ namespace {
 
 using bus::FaultKind;
 
-// ---- The fault kinds of the API: names, parameters, bounds ----------------
-// bytes_per_s: 921600 baud moves 92160 B/s, so 100000 covers every baud.
-// delay_ms: clients wait at most a few hundred ms; 60 s is plenty.
-constexpr std::array kCorruptParams{FaultParamInfo{"bit_flips", true, 1, 64, 1.0, "bits flipped in each affected reply"}};
-constexpr std::array kDelayParams{FaultParamInfo{"delay_ms", true, 1, 60000, std::nullopt, "extra delay of each affected reply, ms"}};
-constexpr std::array kNoiseParams{FaultParamInfo{"bytes_per_s", true, 1, 100000, std::nullopt, "random bytes per second put on the line"}};
-constexpr std::array kTorqueParams{FaultParamInfo{"torque_mnm", true, -100000, 100000, std::nullopt, "external torque on the joint, mN·m (signed)"}};
-constexpr std::array kHeatParams{FaultParamInfo{"watts", false, 0, 100, std::nullopt, "extra heat into the case node, W"}};
-constexpr std::array kOffsetParams{FaultParamInfo{"offset_ddeg", true, -36000, 36000, std::nullopt, "encoder error, tenths of a degree (signed)"}};
-constexpr std::array kAsParams{FaultParamInfo{"as", true, 0, 253, std::nullopt, "the other ID the servo also answers to"}};
-
-constexpr std::array<FaultKindInfo, 11> kKinds{{
-    {FaultKind::DropReply, "drop_reply", false, true, {}, "a reply is not sent (the host times out)"},
-    {FaultKind::CorruptReply, "corrupt_reply", false, true, kCorruptParams, "random bits of a reply are flipped"},
-    {FaultKind::DelayReply, "delay_reply", false, true, kDelayParams, "a reply leaves late"},
-    {FaultKind::TruncateReply, "truncate_reply", false, true, {}, "a reply is cut short (no final \\r)"},
-    {FaultKind::Noise, "noise", false, true, kNoiseParams, "random bytes on the line"},
-    {FaultKind::Silent, "silent", false, true, {}, "the servo hears nothing"},
-    {FaultKind::Block, "block", false, false, {}, "the joint is locked: stall current, heat, status 8/9"},
-    {FaultKind::ExternalTorque, "external_torque", false, false, kTorqueParams, "a torque pushes the joint"},
-    {FaultKind::Heat, "heat", false, false, kHeatParams, "extra heat into the case (QT rises, safe mode 3)"},
-    {FaultKind::EncoderOffset, "encoder_offset", false, false, kOffsetParams, "the encoder reads off by an offset"},
-    {FaultKind::DuplicateId, "duplicate_id", true, true, kAsParams, "the servo also answers to another ID (replies collide)"},
-}};
-
 constexpr std::size_t kMaxDepth = 16;
-
-// Common fault fields and bounds.
-constexpr double kMaxDurationMs = 7.0 * 24 * 3600 * 1000;  // a week
-constexpr std::int32_t kMaxServoId = 253;                   // 254 is broadcast
-// Environment bounds: a dead supply up to twice the LSS's 12 V maximum;
-// ambient from −40 °C to 125 °C (tenths of °C).
-constexpr std::int32_t kMinSupplyMv = 0, kMaxSupplyMv = 24000;
-constexpr std::int32_t kMinAmbientDc = -400, kMaxAmbientDc = 1250;
 
 std::string in_quotes(std::string_view field) { return "'" + escape_for_log(field) + "'"; }
 
 [[noreturn]] void fail(std::string_view field, const std::string& what) {
-  throw RequestError(std::string(field), "field " + in_quotes(field) + ": " + what);
+  throw RequestError(std::string(field), field_message(field, what));
 }
 
 const Json& require_object(const Json& body) {
@@ -58,55 +24,40 @@ const Json& require_object(const Json& body) {
   return body;
 }
 
-double number_field(const Json& v, std::string_view field, bool integer, double min, double max) {
+/// A JSON number of the right type (range checks are the caller's, from the tables).
+double number_field(const Json& v, std::string_view field, bool integer) {
   if (!v.is_number()) fail(field, integer ? "must be an integer" : "must be a number");
   double d = v.get<double>();
   if (!std::isfinite(d)) fail(field, "must be finite");
   if (integer && (v.is_number_float() && std::floor(d) != d)) fail(field, "must be an integer");
-  if (d < min || d > max) {
-    auto fmt = [&](double x) {
-      if (integer) return std::to_string(static_cast<long long>(x));
-      std::string s = std::to_string(x);
-      while (!s.empty() && s.back() == '0') s.pop_back();
-      if (!s.empty() && s.back() == '.') s.pop_back();
-      return s;
-    };
-    fail(field, "must be between " + fmt(min) + " and " + fmt(max));
+  return d;
+}
+
+/// number_field within a table's limits; a refusal becomes a RequestError naming the field.
+double param_field(const Json& v, const bus::FaultParam& p, std::uint32_t bus_baud) {
+  const double d = number_field(v, p.name, p.integer);
+  try {
+    bus::check_fault_param(p, d, bus_baud);
+  } catch (const bus::FieldError& e) {
+    fail(e.field(), e.reason());
   }
   return d;
 }
 
-std::int32_t int_field(const Json& v, std::string_view field, std::int32_t min, std::int32_t max) {
-  return static_cast<std::int32_t>(number_field(v, field, true, min, max));
+std::int32_t env_field(const Json& v, const bus::IntRange& range) {
+  const double d = number_field(v, range.name, true);
+  try {
+    bus::check_range(range, d);
+  } catch (const bus::FieldError& e) {
+    fail(e.field(), e.reason());
+  }
+  return static_cast<std::int32_t>(d);
 }
 
-void set_param(bus::FaultSpec& spec, std::string_view name, double value) {
-  auto i = static_cast<std::int32_t>(std::llround(value));
-  if (name == "bit_flips") spec.bit_flips = i;
-  else if (name == "delay_ms") spec.delay_ms = i;
-  else if (name == "bytes_per_s") spec.bytes_per_s = i;
-  else if (name == "torque_mnm") spec.torque_mnm = i;
-  else if (name == "watts") spec.watts = value;
-  else if (name == "offset_ddeg") spec.offset_ddeg = i;
-  else if (name == "as") spec.as_id = static_cast<std::uint8_t>(i);
-}
-
-Json get_param(const bus::FaultSpec& spec, std::string_view name) {
-  if (name == "bit_flips") return spec.bit_flips;
-  if (name == "delay_ms") return spec.delay_ms;
-  if (name == "bytes_per_s") return spec.bytes_per_s;
-  if (name == "torque_mnm") return spec.torque_mnm;
-  if (name == "watts") return spec.watts;
-  if (name == "offset_ddeg") return spec.offset_ddeg;
-  if (name == "as") return spec.as_id;
-  return nullptr;
-}
-
-bool is_param_of_any_kind(std::string_view name) {
-  for (const auto& k : kKinds)
-    for (const auto& p : k.params)
-      if (p.name == name) return true;
-  return false;
+std::string kind_names() {
+  std::string out;
+  for (const auto& k : bus::fault_kinds()) out += (out.empty() ? "" : ", ") + std::string(k.name);
+  return out;
 }
 
 bool listed(std::span<const std::string_view> names, std::string_view name) {
@@ -116,20 +67,6 @@ bool listed(std::span<const std::string_view> names, std::string_view name) {
 }
 
 }  // namespace
-
-std::span<const FaultKindInfo> fault_kinds() { return kKinds; }
-
-const FaultKindInfo* find_fault_kind(std::string_view name) {
-  for (const auto& k : kKinds)
-    if (k.name == name) return &k;
-  return nullptr;
-}
-
-const FaultKindInfo& fault_kind_info(bus::FaultKind kind) {
-  for (const auto& k : kKinds)
-    if (k.kind == kind) return k;
-  return kKinds[0];  // unreachable: every FaultKind has a row (checked by a unit test)
-}
 
 Json parse_body(std::string_view text) {
   // Bound the nesting before parsing, so no input can exhaust the stack.
@@ -153,12 +90,12 @@ Json parse_body(std::string_view text) {
   return j;
 }
 
-bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_view> extra_fields) {
+bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud, std::span<const std::string_view> extra_fields) {
   require_object(body);
   auto kit = body.find("kind");
-  if (kit == body.end()) fail("kind", "is required (one of drop_reply, corrupt_reply, delay_reply, truncate_reply, noise, silent, block, external_torque, heat, encoder_offset, duplicate_id)");
+  if (kit == body.end()) fail("kind", "is required (one of " + kind_names() + ")");
   if (!kit->is_string()) fail("kind", "must be a string");
-  const FaultKindInfo* info = find_fault_kind(kit->get_ref<const std::string&>());
+  const bus::FaultKindInfo* info = bus::find_fault_kind(kit->get_ref<const std::string&>());
   if (info == nullptr) fail("kind", "unknown fault kind " + in_quotes(kit->get_ref<const std::string&>()));
 
   bus::FaultSpec spec;
@@ -167,35 +104,32 @@ bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_vi
     const std::string& key = it.key();
     const Json& v = it.value();
     if (key == "kind") continue;
-    if (key == "servo") {
-      if (!v.is_null()) spec.servo = static_cast<std::uint8_t>(int_field(v, key, 0, kMaxServoId));
-    } else if (key == "probability") {
-      spec.probability = number_field(v, key, false, 0.0, 1.0);
-    } else if (key == "duration_ms") {
-      if (!v.is_null()) spec.duration_us = static_cast<TimeUs>(number_field(v, key, true, 1, kMaxDurationMs)) * 1000;
+    if (key == bus::servo_param().name) {
+      if (!v.is_null()) spec.servo = static_cast<std::uint8_t>(param_field(v, bus::servo_param(), bus_baud));
+    } else if (key == bus::probability_param().name) {
+      spec.probability = param_field(v, bus::probability_param(), bus_baud);
+    } else if (key == bus::duration_param().name) {
+      if (!v.is_null()) spec.duration_us = static_cast<TimeUs>(param_field(v, bus::duration_param(), bus_baud)) * 1000;
     } else if (listed(extra_fields, key)) {
       continue;
+    } else if (const bus::FaultParam* param = bus::find_fault_param(*info, key)) {
+      param->set(spec, param_field(v, *param, bus_baud));
+    } else if (bus::is_fault_param_name(key)) {
+      fail(key, "does not apply to kind " + in_quotes(info->name));
     } else {
-      const FaultParamInfo* param = nullptr;
-      for (const auto& p : info->params)
-        if (p.name == key) param = &p;
-      if (param == nullptr) {
-        if (is_param_of_any_kind(key)) fail(key, "does not apply to kind " + in_quotes(info->name));
-        fail(key, "unknown field");
-      }
-      set_param(spec, key, number_field(v, key, param->integer, param->min, param->max));
+      fail(key, "unknown field");
     }
   }
   for (const auto& p : info->params) {
     if (body.contains(p.name)) continue;
-    if (!p.default_value) fail(p.name, "is required for kind " + in_quotes(info->name));
-    set_param(spec, p.name, *p.default_value);
+    if (p.required) fail(p.name, "is required for kind " + in_quotes(info->name));
+    if (p.default_value) p.set(spec, *p.default_value);
   }
-  if (info->needs_servo && !spec.servo) fail("servo", "is required for kind " + in_quotes(info->name));
-  if (!info->per_event && spec.probability != 1.0)
-    fail("probability", "kind " + in_quotes(info->name) + " is a steady condition: probability must be 1");
-  if (info->kind == FaultKind::DuplicateId && spec.servo && *spec.servo == spec.as_id)
-    fail("as", "must differ from the servo's own ID");
+  try {
+    bus::validate_fault_spec(spec, bus_baud);  // the rules across fields (servo, probability, as)
+  } catch (const bus::FieldError& e) {
+    fail(e.field(), e.reason());
+  }
   return spec;
 }
 
@@ -237,12 +171,27 @@ EnvironmentChange parse_environment(const Json& body, std::span<const std::strin
   EnvironmentChange change;
   for (auto it = body.begin(); it != body.end(); ++it) {
     const std::string& key = it.key();
-    if (key == "supply_mv") change.supply_mv = int_field(it.value(), key, kMinSupplyMv, kMaxSupplyMv);
-    else if (key == "ambient_dc") change.ambient_dc = int_field(it.value(), key, kMinAmbientDc, kMaxAmbientDc);
+    if (key == bus::kSupplyMvRange.name) change.supply_mv = env_field(it.value(), bus::kSupplyMvRange);
+    else if (key == bus::kAmbientDcRange.name) change.ambient_dc = env_field(it.value(), bus::kAmbientDcRange);
     else if (!listed(extra_fields, key)) fail(key, "unknown field (expected supply_mv and/or ambient_dc)");
   }
   if (!change.supply_mv && !change.ambient_dc) throw RequestError("supply_mv", "give supply_mv and/or ambient_dc");
   return change;
+}
+
+std::string_view power_state_name(servo::PowerState state) {
+  switch (state) {
+    case servo::PowerState::Off: return "off";
+    case servo::PowerState::Booting: return "booting";
+    case servo::PowerState::Serial: return "serial";
+    case servo::PowerState::Rc: return "rc";
+    case servo::PowerState::FirmwareUpdate: return "firmware_update";
+  }
+  return "unknown";
+}
+
+std::string field_message(std::string_view field, std::string_view reason) {
+  return "field " + in_quotes(field) + ": " + std::string(reason);
 }
 
 std::string_view power_action_name(PowerAction action) {
@@ -261,8 +210,8 @@ Json to_json(const ServoView& s) {
       {"model", s.model},
       {"serial", s.serial},
       {"powered", s.powered},
-      {"power_state", s.power_state},
-      {"mode", s.mode},
+      {"power_state", power_state_name(s.power_state)},
+      {"mode", servo_mode_name(s.rc_mode)},
       {"status", s.status},
       {"safe_mode_reason", s.safe_mode_reason},
       {"position_ddeg", s.position_ddeg},
@@ -282,7 +231,7 @@ Json to_json(const ServoView& s) {
 }
 
 Json to_json(const bus::ActiveFault& f, TimeUs now_us) {
-  const FaultKindInfo& info = fault_kind_info(f.spec.kind);
+  const bus::FaultKindInfo& info = bus::fault_kind_info(f.spec.kind);
   Json j = {
       {"id", f.id},
       {"kind", info.name},
@@ -299,7 +248,10 @@ Json to_json(const bus::ActiveFault& f, TimeUs now_us) {
     j["expires_us"] = *f.expires_us;
     j["remaining_ms"] = *f.expires_us > now_us ? (*f.expires_us - now_us) / 1000 : 0;
   }
-  for (const auto& p : info.params) j[std::string(p.name)] = get_param(f.spec, p.name);
+  for (const auto& p : info.params) {
+    const double v = p.get(f.spec);
+    j[std::string(p.name)] = p.integer ? Json(static_cast<std::int64_t>(v)) : Json(v);
+  }
   return j;
 }
 

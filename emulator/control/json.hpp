@@ -31,46 +31,27 @@ class RequestError : public std::runtime_error {
   std::string field_;
 };
 
-/// One parameter a fault kind takes (`delay_ms` of delay_reply, ...).
-struct FaultParamInfo {
-  std::string_view name;       ///< JSON / TOML field name
-  bool integer;                ///< integer field (else any number)
-  double min;                  ///< inclusive bounds
-  double max;
-  std::optional<double> default_value;  ///< nullopt: required
-  std::string_view unit_doc;   ///< one-line description for docs and ctl help
-};
-
-/// One fault kind of the API: its name and parameters.
-struct FaultKindInfo {
-  bus::FaultKind kind;
-  std::string_view name;       ///< "drop_reply", ...
-  bool needs_servo;            ///< a target servo is required (e.g. duplicate_id)
-  bool per_event;              ///< `probability` applies (per reply / frame / byte); else a steady condition
-  std::span<const FaultParamInfo> params;
-  std::string_view doc;        ///< one-line description
-};
-
-/// Every fault kind the API accepts, in FaultKind order.
-std::span<const FaultKindInfo> fault_kinds();
-/// The row of a kind by name, or nullptr.
-const FaultKindInfo* find_fault_kind(std::string_view name);
-/// The row of a kind.
-const FaultKindInfo& fault_kind_info(bus::FaultKind kind);
-
 /// Parses a JSON text (bounded nesting depth); throws RequestError on bad JSON.
 Json parse_body(std::string_view text);
 
 /// The body of POST /v1/faults (also a scenario's fault entry, `extra_fields`
-/// are further keys the caller allows and handles itself). Throws RequestError.
-bus::FaultSpec parse_fault_spec(const Json& body, std::span<const std::string_view> extra_fields = {});
+/// are further keys the caller allows and handles itself), checked against the
+/// fault-kind table for a bus at `bus_baud`. Throws RequestError.
+bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud,
+                                std::span<const std::string_view> extra_fields = {});
 /// {"action": "off"|"on"|"cycle"}. Throws RequestError.
 PowerAction parse_power_action(const Json& body, std::string_view field = "action");
 /// {"mode": "serial" | "rc_position" | "rc_wheel"} → 0, 1, 2 (the CRC values).
 std::int32_t parse_servo_mode(const Json& body);
-/// The name of a stored mode (0, 1, 2) for replies and logs.
+/// The name of a mode (0, 1, 2, as CRC numbers them): the one vocabulary of
+/// "mode" in requests, servo state and logs.
 std::string_view servo_mode_name(std::int32_t rc_mode);
-/// {"supply_mv": n, "ambient_dc": n}, at least one. Throws RequestError.
+/// "off", "booting", "serial", "rc", "firmware_update".
+std::string_view power_state_name(servo::PowerState state);
+/// "field '<field>': <reason>", the form of every 400 message naming a field.
+std::string field_message(std::string_view field, std::string_view reason);
+/// {"supply_mv": n, "ambient_dc": n}, at least one, within bus::kSupplyMvRange
+/// and bus::kAmbientDcRange. Throws RequestError.
 EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields = {});
 
 std::string_view power_action_name(PowerAction action);

@@ -167,7 +167,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
     try {
       if (action == "fault") {
         ev.action = Action::AddFault;
-        ev.fault = parse_fault_spec(j, kFaultExtra);
+        ev.fault = parse_fault_spec(j, bus.baud, kFaultExtra);
         if (ev.fault.servo) check_servo(*ev.fault.servo);
         if (j.contains("name")) {
           if (!j["name"].is_string() || j["name"].get_ref<const std::string&>().empty()) ctx.fail("name", "must be a non-empty string");
@@ -196,7 +196,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
         only({"servo", "power"});
         if (!j.contains("servo") || !j["servo"].is_number_integer()) ctx.fail("servo", "is required: a servo ID");
         auto id = j["servo"].get<std::int64_t>();
-        if (id < 0 || id > 253) ctx.fail("servo", "must be between 0 and 253");
+        if (id < 0 || id > bus::kMaxServoId) ctx.fail("servo", bus::between_text(0, bus::kMaxServoId, true));
         ev.servo = static_cast<std::uint8_t>(id);
         check_servo(ev.servo);
         ev.power = parse_power_action(j, "power");

@@ -34,6 +34,7 @@ class ScenarioError : public std::runtime_error {
 struct ScenarioBusInfo {
   std::string name;                 ///< bus name ("bus0")
   std::vector<std::uint8_t> ids;    ///< factory IDs of its servos
+  std::uint32_t baud = 0;           ///< bus baud (noise's bytes_per_s is at most baud/10)
 };
 
 /// One timeline entry.

@@ -13,45 +13,24 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/bus/faults.hpp"
+#include "emulator/servo/servo.hpp"
 #include "emulator/time.hpp"
 
 namespace lss::control {
 
-/// The state of one servo as the control API reports it (GET /v1/servos/{id}).
-struct ServoView {
-  std::size_t slot = 0;                 ///< position on the bus (stable; the ID may change)
-  std::uint8_t id = 0;                  ///< the ID it answers to now
-  std::string model = "LSS-ST1";
-  std::uint32_t serial = 0;
-  bool powered = false;
-  std::string power_state = "off";      ///< "off", "booting", "serial", "rc", "firmware_update"
-  std::string mode = "serial";          ///< "serial" or "rc"
-  std::int32_t status = 0;              ///< 0..10, as Q would say
-  std::int32_t safe_mode_reason = 0;    ///< 0..3, as Q1 would say
-  std::int32_t position_ddeg = 0;
-  std::optional<std::int32_t> target_ddeg;  ///< nullopt: no target (QDT answers *<id>QDT)
-  std::int32_t velocity_ddeg_s = 0;
-  std::int32_t current_ma = 0;
-  std::int32_t voltage_mv = 0;
-  std::int32_t temperature_dc = 0;
-  std::int32_t led = 0;
-  std::map<std::string, std::int32_t> session;  ///< configuration values in force now
-  std::map<std::string, std::int32_t> eeprom;   ///< configuration values stored
+/// The state of one servo as the control API reports it (GET /v1/servos/{id}):
+/// the servo's snapshot and its position on the bus (stable; the ID may change).
+struct ServoView : servo::ServoSnapshot {
+  std::size_t slot = 0;
 };
 
-/// Power actions of POST /v1/servos/{id}/power.
-enum class PowerAction : std::uint8_t { Off, On, Cycle };
+using bus::Environment;
+using bus::PowerAction;
 
 /// The environment of a bus (PUT /v1/environment); absent fields are left alone.
 struct EnvironmentChange {
   std::optional<std::int32_t> supply_mv;
   std::optional<std::int32_t> ambient_dc;
-};
-
-/// Environment values currently in force.
-struct Environment {
-  std::int32_t supply_mv = 0;
-  std::int32_t ambient_dc = 0;
 };
 
 /// How the daemon keeps real time on a bus (GET /v1/bus "real_time"). Reply

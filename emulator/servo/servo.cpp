@@ -73,6 +73,7 @@ struct Servo::Impl {
   const ModelSpec& spec;
 
   PowerState state = PowerState::Off;
+  std::int32_t rc_mode_in_force = 0;  ///< the CRC value read at the last boot (0 serial, 1 RC position, 2 RC wheel)
   TimeUs boot_end_us = kNever;
   TimeUs last_now_us = 0;
   EepromImage eeprom;
@@ -250,7 +251,8 @@ struct Servo::Impl {
     go_limp();
     target_deg.reset();
     const std::int32_t rc = ee(key::kRcMode);
-    state = (rc == 1 || rc == 2) ? PowerState::Rc : PowerState::Serial;
+    rc_mode_in_force = (rc == 1 || rc == 2) ? rc : 0;
+    state = rc_mode_in_force != 0 ? PowerState::Rc : PowerState::Serial;
     if (state == PowerState::Serial) {
       if (auto it = eeprom.find(key::kFirstPosition); it != eeprom.end())
         move_to(now_us, from_user_ddeg(it->second), MoveOptions{});
@@ -863,7 +865,7 @@ struct Servo::Impl {
     s.serial = identity.serial;
     s.powered = state != PowerState::Off;
     s.power_state = state;
-    s.mode = state == PowerState::Rc ? "rc" : "serial";
+    s.rc_mode = state == PowerState::Rc ? rc_mode_in_force : 0;
     s.status = status(last_now_us);
     s.safe_mode_reason = static_cast<std::int32_t>(safe);
     s.position_ddeg = position_ddeg();

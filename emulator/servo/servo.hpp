@@ -47,7 +47,7 @@ struct ServoSnapshot {
   std::uint32_t serial = 0;
   bool powered = false;
   PowerState power_state = PowerState::Off;
-  std::string mode = "serial";          ///< "serial" or "rc" (RC mode after CRC + RESET)
+  std::int32_t rc_mode = 0;             ///< the mode in force, as CRC numbers it: 0 serial, 1 RC position, 2 RC wheel
   std::int32_t status = 0;              ///< 0–10, what Q would answer now
   std::int32_t safe_mode_reason = 0;    ///< 0–3, what Q1 would answer now
   std::int32_t position_ddeg = 0;       ///< QD: virtual position, user frame (origin, gyre)

@@ -166,13 +166,7 @@ bus::FaultSpec parse_fault(const std::string& text) {
     if (k == "servo") spec.servo = static_cast<std::uint8_t>(std::stoi(v));
     else if (k == "probability") spec.probability = std::stod(v);
     else if (k == "duration") spec.duration_us = parse_duration(v);
-    else if (k == "bit_flips") spec.bit_flips = std::stoi(v);
-    else if (k == "delay_ms") spec.delay_ms = std::stoi(v);
-    else if (k == "bytes_per_s") spec.bytes_per_s = std::stoi(v);
-    else if (k == "torque_mnm") spec.torque_mnm = std::stoi(v);
-    else if (k == "watts") spec.watts = std::stod(v);
-    else if (k == "offset_ddeg") spec.offset_ddeg = std::stoi(v);
-    else if (k == "as") spec.as_id = static_cast<std::uint8_t>(std::stoi(v));
+    else if (const bus::FaultParam* p = bus::find_fault_param(bus::fault_kind_info(*kind), k)) p->set(spec, std::stod(v));
     else throw std::invalid_argument("fault: unknown key \"" + k + "\"");
   }
   return spec;

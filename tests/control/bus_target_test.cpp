@@ -48,8 +48,8 @@ struct RealBus : ::testing::Test {
 };
 
 TEST_F(RealBus, KindNamesAgreeWithTheEngine) {
-  for (const auto& k : fault_kinds()) EXPECT_EQ(k.name, bus::fault_kind_name(k.kind));
-  EXPECT_EQ(fault_kinds().size(), bus::all_fault_kinds().size());
+  for (const auto& k : bus::fault_kinds()) EXPECT_EQ(k.name, bus::fault_kind_name(k.kind));
+  EXPECT_EQ(bus::fault_kinds().size(), bus::all_fault_kinds().size());
 }
 
 TEST_F(RealBus, ServosAsTheApiSeesThem) {
@@ -102,7 +102,7 @@ TEST_F(RealBus, EnvironmentReachesTheBus) {
 }
 
 TEST_F(RealBus, ScenarioInVirtualTime) {
-  const std::vector<ScenarioBusInfo> infos = {{"bus0", {1, 2}}};
+  const std::vector<ScenarioBusInfo> infos = {{"bus0", {1, 2}, 115200}};
   Scenario s = Scenario::parse(
       "[[event]]\nat_ms = 300\naction = \"fault\"\nkind = \"drop_reply\"\nservo = 2\nname = \"d\"\n"
       "[[event]]\nat_ms = 500\naction = \"remove_fault\"\nfault = \"d\"\n",

@@ -17,7 +17,7 @@ class FakeTarget final : public ControlTarget {
       v.slot = i;
       v.id = ids[i];
       v.powered = true;
-      v.power_state = "serial";
+      v.power_state = servo::PowerState::Serial;
       v.status = 1;
       v.voltage_mv = 12000;
       v.temperature_dc = 250;

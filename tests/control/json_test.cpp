@@ -7,7 +7,9 @@
 namespace lss::control {
 namespace {
 
-bus::FaultSpec spec_of(const char* text) { return parse_fault_spec(parse_body(text)); }
+constexpr std::uint32_t kBaud = 115200;  // the bus the bodies are checked for (noise: at most 11520 B/s)
+
+bus::FaultSpec spec_of(const char* text) { return parse_fault_spec(parse_body(text), kBaud); }
 
 std::string error_of(const char* text) {
   try {
@@ -28,14 +30,14 @@ std::string field_of(const char* text) {
 }
 
 TEST(FaultKinds, EveryKindHasOneRowInEnumOrder) {
-  auto kinds = fault_kinds();
+  auto kinds = bus::fault_kinds();
   ASSERT_EQ(kinds.size(), 11u);
   for (std::size_t i = 0; i < kinds.size(); ++i) {
     EXPECT_EQ(static_cast<std::size_t>(kinds[i].kind), i) << kinds[i].name;
-    EXPECT_EQ(find_fault_kind(kinds[i].name), &kinds[i]);
-    EXPECT_EQ(&fault_kind_info(kinds[i].kind), &kinds[i]);
+    EXPECT_EQ(bus::find_fault_kind(kinds[i].name), &kinds[i]);
+    EXPECT_EQ(&bus::fault_kind_info(kinds[i].kind), &kinds[i]);
   }
-  EXPECT_EQ(find_fault_kind("nope"), nullptr);
+  EXPECT_EQ(bus::find_fault_kind("nope"), nullptr);
 }
 
 TEST(FaultSpecJson, DefaultsAreTheWholeBusAlwaysForever) {
@@ -81,7 +83,7 @@ TEST(FaultSpecJson, ErrorsNameTheField) {
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","dleay":5})"), "field 'dleay': unknown field");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","probability":1.5})"), "field 'probability': must be between 0 and 1");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","probability":"half"})"), "field 'probability': must be a number");
-  EXPECT_EQ(error_of(R"({"kind":"drop_reply","servo":254})"), "field 'servo': must be between 0 and 253");
+  EXPECT_EQ(error_of(R"({"kind":"drop_reply","servo":254})"), "field 'servo': must be between 0 and 250");  // IDs on a bus: 0..250
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","servo":1.5})"), "field 'servo': must be an integer");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","duration_ms":0})"), "field 'duration_ms': must be between 1 and 604800000");
   EXPECT_EQ(error_of(R"({"kind":"delay_reply","delay_ms":-1})"), "field 'delay_ms': must be between 1 and 60000");
@@ -95,7 +97,7 @@ TEST(FaultSpecJson, ErrorsNameTheField) {
 
 TEST(FaultSpecJson, ExtraFieldsAreLeftToTheCaller) {
   constexpr std::string_view extra[] = {"at_s"};
-  auto s = parse_fault_spec(parse_body(R"({"kind":"block","servo":3,"at_s":2.0})"), extra);
+  auto s = parse_fault_spec(parse_body(R"({"kind":"block","servo":3,"at_s":2.0})"), kBaud, extra);
   EXPECT_EQ(s.kind, bus::FaultKind::Block);
 }
 
@@ -157,7 +159,7 @@ TEST(FaultJson, RoundTripsThroughTheParser) {
     EXPECT_EQ(j["id"], "f9");
     Json again = j;
     for (const char* k : {"id", "added_us", "expires_us", "remaining_ms"}) again.erase(k);
-    auto spec2 = parse_fault_spec(again);
+    auto spec2 = parse_fault_spec(again, kBaud);
     EXPECT_EQ(to_json(bus::ActiveFault{"f9", spec2, 1000, f.expires_us}, 1000), j) << body;
   }
 }

@@ -10,7 +10,7 @@ namespace {
 
 using testing::FakeTarget;
 
-const std::vector<ScenarioBusInfo> kBuses = {{"bus0", {0, 1, 2, 3}}, {"bus1", {7}}};
+const std::vector<ScenarioBusInfo> kBuses = {{"bus0", {0, 1, 2, 3}, 115200}, {"bus1", {7}, 115200}};
 
 std::string error_of(std::string_view text) {
   try {

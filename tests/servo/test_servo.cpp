@@ -149,7 +149,7 @@ TEST(ServoPower, RcModeAfterResetIsDeafUntilReconfiguredAndPowerCycled) {
   r.send("#0RESET");
   r.run_for(kBootUs + 5000);
   EXPECT_EQ(r.servo().power_state(), PowerState::Rc);
-  EXPECT_EQ(r.servo().snapshot().mode, "rc");
+  EXPECT_EQ(r.servo().snapshot().rc_mode, 1);  // CRC1: RC position
   EXPECT_TRUE(r.silent("#0Q"));
   r.send("#0CRC");  // deaf: cannot change back over serial
   r.servo().power_off(r.now());
@@ -499,7 +499,7 @@ TEST(ServoQueries, SnapshotMapsHaveEveryKey) {
   EXPECT_EQ(s.eeprom.count("first_position_ddeg"), 0u);
   EXPECT_EQ(s.model, "LSS-ST1");
   EXPECT_TRUE(s.powered);
-  EXPECT_EQ(s.mode, "serial");
+  EXPECT_EQ(s.rc_mode, 0);  // serial
 }
 
 // --------------------------------------------------------------- positions
