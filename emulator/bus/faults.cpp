@@ -1,7 +1,7 @@
 // The fault-kind table and the validation that reads it (the bus applies the
-// faults: bus.cpp). Limits are sanity bounds of a request, not physical facts:
-// the physics decides what a fault does; these keep every kind meaningful and
-// every computation far from overflow.
+// faults: fault_effects.cpp). Limits are sanity bounds of a request, not
+// physical facts: the physics decides what a fault does; these keep every kind
+// meaningful and every computation far from overflow.
 #include "emulator/bus/faults.hpp"
 
 #include <array>
