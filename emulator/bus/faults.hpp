@@ -16,6 +16,7 @@
 
 #include "emulator/bus/limits.hpp"
 #include "emulator/time.hpp"
+#include "protocol/parameters.hpp"
 
 namespace lss::bus {
 
@@ -33,8 +34,10 @@ enum class FaultKind : std::uint8_t {
   DuplicateId,     ///< the servo also answers to ID `as`
 };
 
-/// The highest ID a servo on a bus can have (what CID stores; 254 is broadcast).
-inline constexpr std::uint8_t kMaxServoId = 250;
+/// The highest ID a servo on a bus can have: what CID stores (the parameter
+/// table's id row; 254 is broadcast).
+inline constexpr std::uint8_t kMaxServoId =
+    static_cast<std::uint8_t>(protocol::kParams[protocol::param_index("id")].max);
 
 struct FaultSpec {
   FaultKind kind = FaultKind::DropReply;
