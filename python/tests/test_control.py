@@ -35,7 +35,7 @@ def test_mode_is_stored_for_the_next_power_cycle(lss_emu):
     lss_emu.mode(2, "rc_position")
     lss_emu.power(2, "cycle")
     lss_emu.wait_booted(timeout=3)
-    assert lss_emu.servo(2)["mode"] == "rc"
+    assert lss_emu.servo(2)["mode"] == "rc_position"  # read back in the words it is written in
     with pytest.raises(ControlError, match="mode"):
         lss_emu.mode(2, "sideways")
 

@@ -94,6 +94,19 @@ TEST_F(RealBus, PowerCycleBringsTheBootSilenceAndLosesTheSession) {
   EXPECT_EQ(ask("#1QLED\r"), "*1QLED0\r");
 }
 
+TEST_F(RealBus, ModeReadsBackInTheWordsItIsWrittenIn) {
+  EXPECT_EQ(api->handle("GET", "/v1/servos/1", "").body["mode"], "serial");
+  for (const char* mode : {"rc_wheel", "rc_position", "serial"}) {
+    auto r = api->handle("POST", "/v1/servos/1/mode", std::string(R"({"mode":")") + mode + "\"}");
+    ASSERT_EQ(r.status, 200u) << r.body;
+    api->handle("POST", "/v1/servos/1/power", R"({"action":"cycle"})");
+    run_to(bus->now_us() + 150 * kMs);  // past the boot
+    r = api->handle("GET", "/v1/servos/1", "");
+    EXPECT_EQ(r.body["mode"], mode) << r.body;
+    EXPECT_EQ(r.body["power_state"], std::string(mode) == "serial" ? "serial" : "rc") << r.body;
+  }
+}
+
 TEST_F(RealBus, EnvironmentReachesTheBus) {
   auto r = api->handle("PUT", "/v1/environment", R"({"supply_mv":7400})");
   ASSERT_EQ(r.status, 200u);

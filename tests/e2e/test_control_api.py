@@ -142,6 +142,7 @@ class ControlApi(unittest.TestCase):
         # CRC1 + RESET: RC mode, deaf to serial even after a power cycle.
         self.d.send("#3CRC1\r#3RESET\r")
         wait_until(lambda: self.d.servo(3)["power_state"] == "rc", 3.0, what="RC mode after the reset")
+        self.assertEqual(self.d.servo(3)["mode"], "rc_position")  # CRC1, in the words POST .../mode takes
         self.assertIsNone(self.d.value(3, "QID", timeout_s=0.2))
         status, _ = self.d.http("POST", "/v1/servos/3/power", {"action": "cycle"})
         self.assertEqual(status, 200)
