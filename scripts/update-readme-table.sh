@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the README's command table from `lss-emu --list-commands`
 # (between the commands:begin/end markers) and the fault-kind table of README.md
-# and docs/control-api.md from `lss-emu ctl kinds --markdown` (faults:begin/end).
+# and docs/control-api.md from `lss-emu --list-faults` (faults:begin/end).
 # tests/e2e checks they agree.
 #   scripts/update-readme-table.sh [PATH/TO/lss-emu]
 set -euo pipefail
@@ -22,6 +22,6 @@ PY
 }
 "$bin" --list-commands > "$table"
 splice "$top/README.md" commands
-"$bin" ctl kinds --markdown > "$table"
+"$bin" --list-faults > "$table"
 splice "$top/README.md" faults
 splice "$top/docs/control-api.md" faults

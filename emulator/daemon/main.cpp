@@ -1,9 +1,11 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
-// prints the command table for --list-commands, hands `lss-emu ctl ...` to the
+// prints the command table for --list-commands (the fault-kind table for
+// --list-faults), hands `lss-emu ctl ...` to the
 // control client, and otherwise runs the daemon until SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
 
+#include "emulator/bus/faults.hpp"
 #include "emulator/daemon/daemon.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/options.hpp"
@@ -27,6 +29,11 @@ int main(int argc, char** argv) {
   if (cl.exit_code) return *cl.exit_code;
   if (cl.options.list_commands) {
     std::cout << lss::protocol::command_table_markdown();
+    std::cout.flush();
+    return 0;
+  }
+  if (cl.options.list_faults) {
+    std::cout << lss::bus::fault_kinds_markdown();
     std::cout.flush();
     return 0;
   }

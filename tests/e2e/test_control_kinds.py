@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """`lss-emu ctl kinds` lists every fault kind from the fault-kind table, with
-units and ranges, without a daemon; its --markdown form is the table README.md
-and docs/control-api.md hold (scripts/update-readme-table.sh regenerates them)."""
+units and ranges, without a daemon; `lss-emu --list-faults` (= `ctl kinds
+--markdown`) is the table README.md and docs/control-api.md hold
+(scripts/update-readme-table.sh regenerates them)."""
 import os
 import unittest
 
@@ -23,8 +24,9 @@ class Kinds(unittest.TestCase):
             self.assertIn(fragment, out)
 
     def test_docs_hold_the_generated_table(self):
-        status, out, err = run_cli("ctl", "kinds", "--markdown")
+        status, out, err = run_cli("--list-faults")
         self.assertEqual(status, 0, err)
+        self.assertEqual(run_cli("ctl", "kinds", "--markdown")[1], out)
         for k in KINDS:
             self.assertIn("| `%s` |" % k, out)
         begin, end = "<!-- faults:begin -->\n", "<!-- faults:end -->"
