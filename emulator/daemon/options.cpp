@@ -24,6 +24,7 @@
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "emulator/bus/limits.hpp"
 #include "emulator/daemon/option_input.hpp"
 #include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
@@ -243,6 +244,8 @@ const OptionDef kOptions[] = {
      .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
     {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_commands = true; }},
+    {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
+     .top = [](const Input&, Options& o) { o.list_faults = true; }},
     {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.name = as_string(in);
        if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
@@ -251,10 +254,10 @@ const OptionDef kOptions[] = {
          in.fail("expected 1-64 letters, digits, '_' or '-'");
      }},
     {.key = "supply_mv", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), 0, 20000, "mV"));
+       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kSupplyMvRange.min, bus::kSupplyMvRange.max, "mV"));
      }},
     {.key = "ambient_dc", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), -400, 1000, "(0.1 °C)"));
+       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kAmbientDcRange.min, bus::kAmbientDcRange.max, "(0.1 °C)"));
      }},
     {.key = "load", .place = Place::File,
      .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); }},
@@ -536,7 +539,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
         o.buses.front().origin[std::string(d.key)] = in.origin();
       }
     }
-    if (o.list_commands) return out;
+    if (o.list_commands || o.list_faults) return out;
     finalize(o);
   } catch (const ConfigError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";

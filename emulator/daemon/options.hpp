@@ -86,6 +86,7 @@ struct Options {
   bool no_auth = false;                   ///< allow_remote without a token, explicitly
   std::string log_level = "info";
   bool list_commands = false;
+  bool list_faults = false;               ///< --list-faults: print the fault-kind table and exit
   bus::Timing timing = bus::Timing::Real;
   double boot_delay_s = 1.25;
   PhysicsKind physics = PhysicsKind::Mujoco;
