@@ -10,6 +10,7 @@
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/api.hpp"
+#include "emulator/control/auth.hpp"
 #include "emulator/control/bus_target.hpp"
 #include "emulator/control/scenario.hpp"
 #include "emulator/control/server.hpp"
@@ -77,7 +78,7 @@ void attach(daemon::App& app) {
 
   if (!opts.scenario.empty()) {
     std::vector<ScenarioBusInfo> infos;
-    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids});
+    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids, app.bus_options(i).baud});
     c->scenario = std::make_unique<Scenario>(Scenario::load_file(opts.scenario, infos));
     control_logger()->info("scenario {}: {} event(s) loaded", opts.scenario, c->scenario->events().size());
     c->timer = std::make_unique<ScenarioTimer>(app.io(), *c->scenario, c->target_ptrs, [&app] { return app.sync_now_us(0); });
@@ -89,6 +90,7 @@ void attach(daemon::App& app) {
     so.host = host;
     so.port = port;
     so.allow_remote = opts.allow_remote;
+    if (!opts.control_token_file.empty()) so.token = read_token_file(opts.control_token_file);
     c->api = std::make_unique<Api>(c->target_ptrs);
     c->server = std::make_unique<ControlServer>(app.io(), *c->api, so);
     c->server->start();
