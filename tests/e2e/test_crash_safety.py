@@ -1,0 +1,124 @@
+"""Crash safety of the EEPROM files (issue 14): the daemon is killed with
+SIGKILL at random moments during bursts of configuration writes, hundreds of
+times on the same state directory, and restarted each time. Every restart
+starts; every EEPROM file is a whole image the servo saved (the old or the
+new one), never corrupt, and no temporary file survives a restart; a value
+acknowledged by a later query is never lost once its write had time to
+complete.
+
+"Had time" is HAD_TIME_S after the acknowledging reply. The EEPROM writer
+thread (emulator/daemon/write_behind_store.*) starts on a save at once, with
+no deliberate delay; a write is a temporary file, fsync, rename over the old
+file, fsync of the directory (emulator/servo/eeprom_store.cpp): milliseconds.
+HAD_TIME_S leaves a loaded machine a wide margin."""
+
+import glob
+import json
+import os
+import random
+import signal
+import socket
+import tempfile
+import threading
+import time
+import unittest
+
+from lss_harness import Daemon, query
+
+CYCLES = int(os.environ.get("LSS_CRASH_CYCLES", "150"))
+HAD_TIME_S = 0.25
+SERVOS = (0, 1, 2)
+ARGS = ("--timing", "fast", "--physics", "kinematic", "--servos", "0-2", "--log-level", "warn")
+
+
+def files_of(state):
+    return sorted(glob.glob(os.path.join(state, "**", "*"), recursive=True))
+
+
+class CrashSafety(unittest.TestCase):
+    def check_files(self, state, written, cycle):
+        """Every servo file parses and holds an origin some write (or the factory) gave it."""
+        for path in files_of(state):
+            if os.path.isdir(path):
+                continue
+            name = os.path.basename(path)
+            if name.endswith(".json.tmp"):
+                continue  # a write the kill interrupted: removed at the next start (checked there)
+            self.assertRegex(name, r"^servo-\d+\.json$", "cycle %d: unexpected file %s" % (cycle, path))
+            with open(path) as f:
+                doc = json.load(f)  # a torn file fails here
+            self.assertEqual(doc["format"], "lss-emu-eeprom", path)
+            origin = doc["values"].get("origin_ddeg", 0)
+            self.assertIn(origin, written, "cycle %d: %s holds origin %d, never written" % (cycle, path, origin))
+
+    def test_sigkill_during_config_writes(self):
+        rng = random.Random(14)
+        t_start = time.monotonic()
+        with tempfile.TemporaryDirectory(prefix="lss-crash-") as work:
+            state = os.path.join(work, "state")
+            os.makedirs(os.path.join(work, "run"))
+            # Per servo: every origin ever written, and the history (value, acked_at).
+            written = {s: {0} for s in SERVOS}
+            history = {s: [] for s in SERVOS}
+            durable = {s: 0 for s in SERVOS}  # last value acked HAD_TIME_S before a kill (factory 0)
+            for cycle in range(CYCLES):
+                d = Daemon(*ARGS, boot_delay=0, pty=False, state_dir=state, workdir=os.path.join(work, "run"))
+                d.start()  # raises when a restart does not start
+                if cycle:
+                    self.assertFalse([p for p in files_of(state) if p.endswith(".tmp")],
+                                     "cycle %d: a temporary file survived the restart" % cycle)
+                s = d.connect_tcp(timeout=1.0)
+                # What survived the last kill: the durable value or one written after it.
+                for sid in SERVOS:
+                    got = query(s, "#%dQO" % sid, timeout=1.0)
+                    self.assertIsNotNone(got, "cycle %d: servo %d silent after restart" % (cycle, sid))
+                    value = int(got[len("*%dQO" % sid):])
+                    later = [v for v, _ in history[sid][self.index_of(history[sid], durable[sid]):]]
+                    self.assertIn(value, [durable[sid]] + later,
+                                  "cycle %d: servo %d has origin %d; %d was acknowledged and had time"
+                                  % (cycle, sid, value, durable[sid]))
+                    history[sid] = [(value, 0.0)]
+                    durable[sid] = value
+                # A burst of writes, each acknowledged by a query; SIGKILL at a random moment.
+                kill_at = time.monotonic() + rng.uniform(0.0, 0.06)
+                killer = threading.Timer(max(0.0, kill_at - time.monotonic()), lambda: d.proc.send_signal(signal.SIGKILL))
+                killer.start()
+                try:
+                    while True:
+                        sid = rng.choice(SERVOS)
+                        value = rng.randrange(-1800, 1800)
+                        written[sid].add(value)
+                        history[sid].append((value, None))
+                        s.sendall(b"#%dCO%d\r" % (sid, value))
+                        got = query(s, "#%dQO" % sid, timeout=0.5)
+                        if got != "*%dQO%d" % (sid, value):
+                            break
+                        history[sid][-1] = (value, time.monotonic())
+                        if rng.random() < 0.1:
+                            time.sleep(HAD_TIME_S + 0.02)  # let some writes become durable before the kill
+                except OSError:
+                    pass
+                killer.join()
+                d.proc.wait(5)
+                killed_at = kill_at
+                s.close()
+                d.kill()
+                d._stderr.close()
+                for sid in SERVOS:
+                    for value, acked in history[sid]:
+                        if acked is not None and acked + HAD_TIME_S <= killed_at:
+                            durable[sid] = value
+                self.check_files(state, set().union(*written.values()), cycle)
+            elapsed = time.monotonic() - t_start
+            print("crash safety: %d SIGKILL cycles in %.1f s" % (CYCLES, elapsed))
+
+    @staticmethod
+    def index_of(history, value):
+        for i in range(len(history) - 1, -1, -1):
+            if history[i][0] == value:
+                return i
+        return 0
+
+
+if __name__ == "__main__":
+    unittest.main()
