@@ -307,6 +307,7 @@ std::optional<Frame> Parser::push(std::uint8_t byte) {
         state_ = State::ModLetters;
         return std::nullopt;
       } else {
+        len_ = static_cast<std::uint8_t>(len_ - run_len_);  // the run is the next command's
         auto f = complete_command();
         start_group_command();
         return f;
@@ -319,6 +320,7 @@ std::optional<Frame> Parser::push(std::uint8_t byte) {
           return std::nullopt;
         }
         if (run_can_be_modifier()) return std::nullopt;
+        len_ = static_cast<std::uint8_t>(len_ - run_len_);  // the run is the next command's
         auto f = complete_command();  // not a modifier: a new command of the group line
         start_group_command();
         return f;
@@ -331,8 +333,10 @@ std::optional<Frame> Parser::push(std::uint8_t byte) {
           if (!accumulate(mod_value_, c)) discard();
           return std::nullopt;
         }
+        len_ = static_cast<std::uint8_t>(len_ - run_len_ - 1);  // the run and this byte are the next command's
         auto f = complete_command();  // `#5D100C5`: "C" is a command of its own
         start_group_command();
+        ++len_;
         if (resolve_run_as_command()) {
           state_ = State::Value;
           if (!accumulate(value_, c)) discard();

@@ -22,6 +22,7 @@ run_one() {
   local t="$1" corpus="$build/corpus/$t" findings="$build/findings/$t" log="$build/fuzz-$t.log"
   mkdir -p "$corpus" "$findings"
   cp -n "$build/fuzz/seeds/$t/"* "$corpus/" 2>/dev/null || true
+  cp -n fuzz/regressions/"$t"/* "$corpus/" 2>/dev/null || true
   local status=0
   "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" >"$log" 2>&1 || status=$?

@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libtomlplusplus-dev
   python3 python3-serial
+  clang libclang-rt-14-dev
   python3-pytest python3-setuptools python3-venv python3-pip python3-wheel
   curl
 )

@@ -3,6 +3,7 @@
 #   scripts/test.sh            normal build: unit + end-to-end tests, then the sanitizer leg
 #   scripts/test.sh --quick    normal build only (no sanitizer leg)
 #   scripts/test.sh --sanitize only the ASan+UBSan leg (unit tests)
+#   scripts/test.sh --fuzz     only the fuzz leg (each fuzz target 30 s, clang; LSS_FUZZ_SECONDS overrides)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -24,6 +25,11 @@ if [ "$mode" = all ] || [ "$mode" = --sanitize ]; then
   echo "== unit tests under sanitizers =="
   (cd "$top/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$jobs" -L unit --timeout 600) || status=1
+fi
+
+if [ "$mode" = all ] || [ "$mode" = --fuzz ]; then
+  echo "== fuzz (libFuzzer, ASan + UBSan, bounded) =="
+  "$top/scripts/fuzz.sh" "${LSS_FUZZ_SECONDS:-30}" || status=1
 fi
 
 exit $status
