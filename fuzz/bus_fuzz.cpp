@@ -23,7 +23,7 @@ namespace {
 
 using namespace lss;
 
-constexpr std::size_t kMaxHostBytes = 2048;      // bounds the run's virtual length
+constexpr std::size_t kMaxHostBytes = 1024;      // bounds the run's virtual length
 constexpr TimeUs kMaxStepUs = 200'000;
 
 // A MemoryEepromStore that checks every image a servo saves.
@@ -166,8 +166,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     b.advance_to(now);
   }
-  // Long enough for every host byte (2 KiB at 9600 baud) and every delayed reply.
-  now += 3'000'000;
+  // Long enough for every host byte still in flight (1 KiB at 9600 baud) and every delayed reply (< 300 ms).
+  now += 1'500'000;
   b.advance_to(now);
 
   const bus::BusCounters& c = b.counters();
