@@ -24,7 +24,9 @@
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "emulator/bus/limits.hpp"
 #include "emulator/daemon/option_input.hpp"
+#include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/parameters.hpp"
@@ -34,7 +36,8 @@ namespace {
 
 using namespace detail;  // NOLINT: the readers are this file's vocabulary
 
-constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
+// The servo models: the names of the model table (models/servo-models.toml).
+std::vector<std::string> model_names() { return physics::ServoModelTable::builtin().names(); }
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 // The file's key of the [[bus]] tables (structure, not an option).
 constexpr std::string_view kBusArrayKey = "bus";
@@ -55,8 +58,8 @@ std::vector<std::uint8_t> as_ids(const Input& in) {
 
 std::string as_model(const Input& in) {
   std::string v = as_string(in);
-  if (std::find(kModels.begin(), kModels.end(), v) == kModels.end())
-    in.fail("unknown model (known: " + join(kModels) + ")");
+  const auto known = model_names();
+  if (std::find(known.begin(), known.end(), v) == known.end()) in.fail("unknown model (known: " + join(known) + ")");
   return v;
 }
 
@@ -166,6 +169,10 @@ const OptionDef kOptions[] = {
      }},
     {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint (port 0 picks one)", .default_text = "off",
      .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); }},
+    {.key = "rfc2217", .type_name = "HOST:PORT",
+     .help = "RFC 2217 (Telnet COM port) endpoint, pyserial's rfc2217://HOST:PORT; the client's baud applies "
+             "(port 0 picks one)",
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.rfc2217 = as_address(in); }},
     {.key = "control", .type_name = "HOST:PORT", .help = "HTTP/JSON control API (port 0 picks one)",
      .default_text = "off", .top = [](const Input& in, Options& o) { o.control = as_address(in); }},
     {.key = "servos", .type_name = "LIST", .help = "IDs on the bus, e.g. 0-5,10 ",
@@ -179,7 +186,7 @@ const OptionDef kOptions[] = {
            return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
          });
      }},
-    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(kModels); },
+    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(model_names()); },
      .default_of = [](const Options& d) { return d.buses[0].model; },
      .bus = [](const Input& in, BusOptions& b) {
        b.model = as_model(in);
@@ -237,6 +244,8 @@ const OptionDef kOptions[] = {
      .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
     {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_commands = true; }},
+    {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
+     .top = [](const Input&, Options& o) { o.list_faults = true; }},
     {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.name = as_string(in);
        if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
@@ -245,10 +254,10 @@ const OptionDef kOptions[] = {
          in.fail("expected 1-64 letters, digits, '_' or '-'");
      }},
     {.key = "supply_mv", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), 0, 20000, "mV"));
+       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kSupplyMvRange.min, bus::kSupplyMvRange.max, "mV"));
      }},
     {.key = "ambient_dc", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), -400, 1000, "(0.1 °C)"));
+       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kAmbientDcRange.min, bus::kAmbientDcRange.max, "(0.1 °C)"));
      }},
     {.key = "load", .place = Place::File,
      .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); }},
@@ -453,13 +462,15 @@ void finalize(Options& opts) {
     if (!names.insert(b.name).second) fail_at(b.origin, "name", bp, "\"" + b.name + "\"", "two buses with this name");
     if (!b.pty.empty() && !ptys.insert(b.pty).second)
       fail_at(b.origin, "pty", bp, "\"" + b.pty + "\"", "two buses use this pty");
-    if (!b.tcp.empty()) {
-      auto it = b.origin.find("tcp");
-      auto a = parse_listen_address(b.tcp, it != b.origin.end() ? it->second.where : bp + "tcp", opts.allow_remote);
-      if (a.port != 0 && !tcps.insert(b.tcp).second) fail_at(b.origin, "tcp", bp, "\"" + b.tcp + "\"", "two buses use it");
+    for (const auto& [key, address] : {std::pair{"tcp", &b.tcp}, std::pair{"rfc2217", &b.rfc2217}}) {
+      if (address->empty()) continue;
+      auto it = b.origin.find(key);
+      auto a = parse_listen_address(*address, it != b.origin.end() ? it->second.where : bp + key, opts.allow_remote);
+      if (a.port != 0 && !tcps.insert(*address).second)
+        fail_at(b.origin, key, bp, "\"" + *address + "\"", "two endpoints use it");
     }
-    if (b.pty.empty() && b.tcp.empty())
-      fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty or a tcp address");
+    if (b.pty.empty() && b.tcp.empty() && b.rfc2217.empty())
+      fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty, a tcp or an rfc2217 address");
     if (b.ids.empty()) fail_at(b.origin, "servos", bp, "[]", "a bus needs at least one servo");
     // One entry per ID, in ID order; file entries refine the defaults.
     std::vector<ServoOptions> full;
@@ -528,7 +539,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
         o.buses.front().origin[std::string(d.key)] = in.origin();
       }
     }
-    if (o.list_commands) return out;
+    if (o.list_commands || o.list_faults) return out;
     finalize(o);
   } catch (const ConfigError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";
