@@ -317,6 +317,7 @@ std::optional<Frame> Parser::on_value(char c) {
     state_ = State::ModLetters;
     return std::nullopt;
   }
+  len_ = static_cast<std::uint8_t>(len_ - run_len_);  // the run is the next command's
   auto f = complete_command();
   start_group_command();
   return f;
@@ -329,6 +330,7 @@ std::optional<Frame> Parser::on_mod_letters(char c) {
       return std::nullopt;
     }
     if (run_can_be_modifier()) return std::nullopt;
+    len_ = static_cast<std::uint8_t>(len_ - run_len_);  // the run is the next command's
     auto f = complete_command();  // not a modifier: a new command of the group line
     start_group_command();
     return f;
@@ -344,8 +346,10 @@ std::optional<Frame> Parser::on_mod_letters(char c) {
     if (!accumulate(mod_value_, c)) discard();
     return std::nullopt;
   }
+  len_ = static_cast<std::uint8_t>(len_ - run_len_ - 1);  // the run and this byte are the next command's
   auto f = complete_command();  // `#5D100C5`: "C" is a command of its own
   start_group_command();
+  ++len_;
   if (resolve_run_as_command()) {
     state_ = State::Value;
     if (!accumulate(value_, c)) discard();
