@@ -5,7 +5,7 @@ with the two things real buses do to it — a reply that never comes (retried,
 then reported, never a hang) and a servo that goes to safe mode (the move stops,
 the reason is read with Q1 and reported). Only pyserial.
 
-    host.py PORT [--baud N] [--servos 1,2] [--move ID:DDEG]
+    host.py PORT [--baud N] [--servos 1,2] [--move ID:DDEG] [--timeout-ms N]
 
 Exit status: 0 done, 3 a servo is in safe mode, 4 a servo did not answer.
 """
@@ -101,10 +101,11 @@ def main(argv=None):
     ap.add_argument("--baud", type=int, default=115200)
     ap.add_argument("--servos", default="1,2", help="IDs to read, comma-separated")
     ap.add_argument("--move", help="ID:DDEG, e.g. 1:450 (45.0°)")
+    ap.add_argument("--timeout-ms", type=int, default=50, help="how long to wait for a reply (per try)")
     args = ap.parse_args(argv)
     ids = [int(i) for i in args.servos.split(",")]
     with serial.Serial(args.port, args.baud) as port:
-        bus = Bus(port)
+        bus = Bus(port, timeout_s=args.timeout_ms / 1000)
         for i, pos in bus.positions(ids).items():
             print("servo %d: %s" % (i, "no reply" if pos is None else "%.1f deg" % (pos / 10)))
         if not args.move:

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.lss_emu(servos="1-2", boot_delay=0.3)
 def bus(lss_emu):
     lss_emu.wait_booted()
     with lss_emu.serial() as port:
-        yield host.Bus(port)
+        yield host.Bus(port, timeout_s=0.2)  # generous: a loaded CI machine schedules the daemon late
 
 
 def test_reads_positions_and_moves(bus):
@@ -61,7 +61,7 @@ def test_a_brownout_stops_the_move(lss_emu, bus):
 def test_the_program_reports_safe_mode_in_its_exit_status(lss_emu):
     lss_emu.wait_booted()
     here = os.path.dirname(os.path.abspath(__file__))
-    run = [sys.executable, os.path.join(here, "host.py"), lss_emu.pty, "--move", "1:300"]
+    run = [sys.executable, os.path.join(here, "host.py"), lss_emu.pty, "--move", "1:300", "--timeout-ms", "200"]
     ok = subprocess.run(run, stdout=subprocess.PIPE, text=True, timeout=30)
     assert ok.returncode == 0 and "servo 1 moved to" in ok.stdout
     lss_emu.environment(supply_mv=4000)
