@@ -11,7 +11,7 @@ function(lss_add_unit_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(sub protocol servo bus physics daemon io control)
+foreach(sub protocol servo bus physics daemon io control observe)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -85,6 +85,7 @@ Bus::~Bus() = default;
 void Bus::host_write(std::span<const std::uint8_t> bytes, TimeUs now_us, std::uint32_t host_baud) {
   advance_to(now_us);
   impl_->host_write(bytes, host_baud);
+  impl_->announce({.kind = InputKind::HostWrite, .bytes = bytes, .baud = host_baud});
 }
 
 void Bus::advance_to(TimeUs now_us) { impl_->advance_to(now_us); }

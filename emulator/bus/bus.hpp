@@ -91,6 +91,38 @@ enum class Direction : std::uint8_t {
   ServosToHost,  ///< the shared servo TX line, the host's RX
 };
 
+/// What Bus::power does to a servo.
+enum class PowerAction : std::uint8_t { Off, On, Cycle };
+
+/// Kinds of input a bus takes from outside (host bytes and control actions).
+enum class InputKind : std::uint8_t {
+  HostWrite,       ///< bytes, baud
+  Power,           ///< slot, power
+  SupplyMv,        ///< value (mV)
+  AmbientDc,       ///< value (0.1 °C)
+  ExternalTorque,  ///< slot, torque_mnm
+  AddFault,        ///< fault, fault_id (the id it got)
+  RemoveFault,     ///< fault_id
+  ClearFaults,     ///< nothing
+  StoredRcMode,    ///< slot, value (0 serial, 1 RC position, 2 RC wheel)
+};
+
+/// One input from outside, announced to observers as it takes effect (after
+/// the bus was advanced to its time): the same inputs at the same virtual
+/// times reproduce a run exactly (record/replay). Fields not listed for the
+/// kind are left at their defaults.
+struct BusInput {
+  InputKind kind = InputKind::HostWrite;
+  std::span<const std::uint8_t> bytes{};
+  std::uint32_t baud = 0;
+  std::size_t slot = 0;
+  PowerAction power = PowerAction::On;
+  std::int32_t value = 0;
+  double torque_mnm = 0.0;
+  const FaultSpec* fault = nullptr;
+  std::string_view fault_id{};
+};
+
 /// A tap on the bus (sniffer, trace, record/replay). Every hook has an empty
 /// default; with no observer registered the bus does no extra work.
 class BusObserver {
@@ -105,10 +137,9 @@ class BusObserver {
   virtual void on_reply(std::size_t /*slot*/, std::string_view /*text*/, TimeUs /*start_us*/) {}
   /// Two transmissions overlapped (`slot` is SIZE_MAX for a noise burst).
   virtual void on_collision(std::size_t /*slot_a*/, std::size_t /*slot_b*/, TimeUs /*at_us*/) {}
+  /// An input from outside took effect at `at_us` (the bus's time after advancing to it).
+  virtual void on_input(const BusInput& /*input*/, TimeUs /*at_us*/) {}
 };
-
-/// What Bus::power does to a servo.
-enum class PowerAction : std::uint8_t { Off, On, Cycle };
 
 /// Environment shared by every servo of the bus.
 struct Environment {
@@ -161,6 +192,10 @@ class Bus {
   /// The same for every slot answering `id` now (slots_of_id); returns how many.
   std::size_t power_id(std::uint8_t id, PowerAction action, TimeUs now_us);
   bool powered(std::size_t slot) const;
+
+  /// What the LSS button menu does, at now_us: stores the operating mode of a
+  /// slot's servo (servo::Servo::set_stored_rc_mode).
+  void set_stored_rc_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us);
 
   /// Environment, forwarded to the plant at now_us.
   void set_supply_mv(std::int32_t supply_mv, TimeUs now_us);

@@ -193,6 +193,11 @@ struct Bus::Impl {
   void finish_byte(std::size_t idx);
   void note_collision(Tx& a, Tx& b, Ns at);
   void emit(std::uint8_t byte, TimeUs at_us);
+  /// Tells observers about an input from outside, at the bus's time now.
+  void announce(const BusInput& input) {
+    for (auto* o : observers) o->on_input(input, now_us());
+  }
+
   /// Hands the bytes finished at the same microsecond to observers and the sink.
   void flush();
 

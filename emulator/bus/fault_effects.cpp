@@ -94,17 +94,22 @@ void Bus::Impl::emit_noise(FaultRec& f) {
 
 ActiveFault Bus::add_fault(const FaultSpec& spec, TimeUs now_us) {
   advance_to(now_us);
-  return impl_->add_fault(spec);
+  ActiveFault added = impl_->add_fault(spec);
+  impl_->announce({.kind = InputKind::AddFault, .fault = &added.spec, .fault_id = added.id});
+  return added;
 }
 
 bool Bus::remove_fault(std::string_view id, TimeUs now_us) {
   advance_to(now_us);
-  return impl_->remove_fault(id);
+  const bool removed = impl_->remove_fault(id);
+  impl_->announce({.kind = InputKind::RemoveFault, .fault_id = id});
+  return removed;
 }
 
 void Bus::clear_faults(TimeUs now_us) {
   advance_to(now_us);
   while (!impl_->faults.empty()) impl_->remove_fault(std::string(impl_->faults.front().active.id));
+  impl_->announce({.kind = InputKind::ClearFaults});
 }
 
 std::vector<ActiveFault> Bus::faults() const {

@@ -43,6 +43,7 @@ void Bus::power(std::size_t slot, PowerAction action, TimeUs now_us) {
       impl_->set_power(slot, true);
       break;
   }
+  impl_->announce({.kind = InputKind::Power, .slot = slot, .power = action});
 }
 
 std::size_t Bus::power_id(std::uint8_t id, PowerAction action, TimeUs now_us) {
@@ -54,16 +55,25 @@ std::size_t Bus::power_id(std::uint8_t id, PowerAction action, TimeUs now_us) {
 
 bool Bus::powered(std::size_t slot) const { return impl_->slots.at(slot).powered; }
 
+void Bus::set_stored_rc_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us) {
+  if (slot >= impl_->slots.size()) throw std::out_of_range("mode: no slot " + std::to_string(slot));
+  advance_to(now_us);
+  impl_->slots[slot].servo->set_stored_rc_mode(rc_mode);
+  impl_->announce({.kind = InputKind::StoredRcMode, .slot = slot, .value = rc_mode});
+}
+
 void Bus::set_supply_mv(std::int32_t supply_mv, TimeUs now_us) {
   advance_to(now_us);
   impl_->env.supply_mv = supply_mv;
   impl_->plant->set_supply_mv(supply_mv);
+  impl_->announce({.kind = InputKind::SupplyMv, .value = supply_mv});
 }
 
 void Bus::set_ambient_dc(std::int32_t ambient_dc, TimeUs now_us) {
   advance_to(now_us);
   impl_->env.ambient_dc = ambient_dc;
   impl_->plant->set_ambient_dc(ambient_dc);
+  impl_->announce({.kind = InputKind::AmbientDc, .value = ambient_dc});
 }
 
 const Environment& Bus::environment() const { return impl_->env; }
@@ -73,6 +83,7 @@ void Bus::set_external_torque_mnm(std::size_t slot, double torque_mnm, TimeUs no
   advance_to(now_us);
   impl_->slots[slot].direct_torque_mnm = torque_mnm;
   impl_->reapply({slot});
+  impl_->announce({.kind = InputKind::ExternalTorque, .slot = slot, .torque_mnm = torque_mnm});
 }
 
 }  // namespace lss::bus

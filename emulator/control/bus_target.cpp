@@ -85,8 +85,7 @@ void BusTarget::power(std::size_t slot, PowerAction action, TimeUs now_us) {
 }
 
 void BusTarget::set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_us) {
-  bus_.advance_to(now_us);
-  bus_.servo(slot).set_stored_rc_mode(rc_mode);
+  bus_.set_stored_rc_mode(slot, rc_mode, now_us);
   changed();
 }
 

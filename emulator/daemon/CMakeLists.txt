@@ -9,10 +9,10 @@ target_include_directories(lss_write_behind_store PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_write_behind_store PUBLIC Threads::Threads)
 
 if(TARGET lss_bus AND TARGET lss_physics AND TARGET lss_eeprom_store AND TARGET lss_io)
-  add_library(lss_daemon STATIC daemon.cpp driver.cpp logging.cpp)
+  add_library(lss_daemon STATIC daemon.cpp driver.cpp logging.cpp bus_setup.cpp)
   target_include_directories(lss_daemon PUBLIC ${LSS_INCLUDE_ROOT})
   target_link_libraries(lss_daemon PUBLIC lss_daemon_options lss_bus lss_physics lss_eeprom_store lss_io
-                        lss_write_behind_store spdlog::spdlog nlohmann_json::nlohmann_json)
+                        lss_write_behind_store lss_record spdlog::spdlog nlohmann_json::nlohmann_json)
   # The control API attaches through lss::control::attach (app.hpp) once emulator/control provides it.
   if(TARGET lss_control AND EXISTS ${LSS_INCLUDE_ROOT}/emulator/control/attach.cpp)
     target_link_libraries(lss_daemon PUBLIC lss_control)
@@ -20,7 +20,7 @@ if(TARGET lss_bus AND TARGET lss_physics AND TARGET lss_eeprom_store AND TARGET 
   endif()
 
   add_executable(lss-emu main.cpp)
-  target_link_libraries(lss-emu PRIVATE lss_daemon lss_protocol)
+  target_link_libraries(lss-emu PRIVATE lss_daemon lss_replay lss_protocol)
   if(TARGET lss_control)
     target_link_libraries(lss-emu PRIVATE lss_control)
     target_compile_definitions(lss-emu PRIVATE LSS_HAVE_CONTROL_CTL=1)

@@ -6,6 +6,8 @@
 #include <sys/prctl.h>
 
 #include <chrono>
+#include <ctime>
+#include <fstream>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -17,15 +19,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "emulator/bus/kinematic_plant.hpp"
+#include "emulator/daemon/bus_setup.hpp"
 #include "emulator/daemon/driver.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/write_behind_store.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/tcp.hpp"
-#include "emulator/physics/physics.hpp"
-#include "emulator/physics/servo_model.hpp"
-#include "emulator/physics/threaded_plant.hpp"
+#include "emulator/observe/record_options.hpp"
+#include "emulator/observe/recorder.hpp"
 #include "emulator/servo/eeprom_store.hpp"
 #include "emulator/servo/servo.hpp"
 
@@ -92,7 +93,25 @@ struct BusRuntime {
   TimeUs next_safe_look_us = 0;
   std::size_t next_safe_slot = 0;
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
+  observe::RecordedBus recorded;  ///< --record: the EEPROMs (and MJCF) the bus started from
 };
+
+/// Now, as ISO-8601 UTC to the second.
+std::string wall_now_iso() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 class Daemon final : public App {
  public:
@@ -100,6 +119,7 @@ class Daemon final : public App {
     log_ = subsystem_logger("daemon");
     start_ = Clock::now();
     for (std::size_t i = 0; i < options_.buses.size(); ++i) build_bus(i);
+    if (!options_.record.empty()) start_recording();
   }
 
   // --- App ---
@@ -156,22 +176,10 @@ class Daemon final : public App {
     }
 
     // The bus and its servos.
-    bus::BusConfig bc;
-    bc.name = bo.name;
-    bc.baud = bo.baud;
-    bc.timing = options_.timing == TimingMode::Fast ? bus::Timing::Fast : bus::Timing::Real;
-    bc.boot_delay_us = static_cast<TimeUs>(options_.boot_delay_s * 1e6 + 0.5);
-    bc.seed = options_.seed;
+    const bus::BusConfig bc = bus_config(options_, bo);
     std::map<std::uint32_t, servo::EepromImage> initial;
-    for (std::size_t slot = 0; slot < bo.servos.size(); ++slot) {
-      const auto& so = bo.servos[slot];
-      bus::ServoSlotConfig sc;
-      sc.factory_id = so.id;
-      sc.model = so.model;
-      sc.serial = so.serial.value_or(bus::derive_serial(bo.name, slot));
-      if (!so.eeprom.empty()) initial[sc.serial] = so.eeprom;
-      bc.servos.push_back(sc);
-    }
+    for (std::size_t slot = 0; slot < bo.servos.size(); ++slot)
+      if (!bo.servos[slot].eeprom.empty()) initial[bc.servos[slot].serial] = bo.servos[slot].eeprom;
     auto eeprom_log = subsystem_logger("servo");
     rt->writer = std::make_unique<WriteBehindStore>(*rt->file_store, [eeprom_log](std::uint32_t serial,
                                                                                    const std::string& what) {
@@ -183,13 +191,16 @@ class Daemon final : public App {
 
     std::unique_ptr<physics::Plant> plant;
     try {
-      plant = make_plant(bo);
+      plant = make_plant(options_, bo);
     } catch (const std::exception& e) {
       throw StartupError(std::string(bo.mjcf.empty() ? "physics" : "mjcf = " + bo.mjcf) + ": " + e.what());
     }
-    rt->bus = std::make_unique<bus::Bus>(bc, std::move(plant), *rt->store, 0);
-    rt->bus->set_supply_mv(bo.supply_mv, 0);
-    rt->bus->set_ambient_dc(bo.ambient_dc, 0);
+    if (!options_.record.empty()) {
+      rt->recorded.name = bo.name;
+      for (const auto& sc : bc.servos) rt->recorded.eeproms.push_back({sc.serial, rt->store->load(sc.serial)});
+      if (!bo.mjcf.empty()) rt->recorded.mjcf_text = read_text_file(bo.mjcf);
+    }
+    rt->bus = make_bus(options_, bo, std::move(plant), *rt->store);
     rt->last_power.assign(bo.servos.size(), servo::PowerState::Off);
     rt->last_safe.assign(bo.servos.size(), 0);
 
@@ -232,34 +243,28 @@ class Daemon final : public App {
     buses_.push_back(std::move(rt));
   }
 
-  std::unique_ptr<physics::Plant> make_plant(const BusOptions& bo) {
-    if (options_.physics == PhysicsKind::Kinematic) {
-      bus::KinematicPlantParams p;
-      p.supply_mv = bo.supply_mv;
-      p.ambient_dc = bo.ambient_dc;
-      return std::make_unique<bus::KinematicPlant>(bo.servos.size(), p);
+  void start_recording() {
+    try {
+      recorder_ = std::make_unique<observe::Recorder>(options_.record);
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
     }
-    physics::install_mujoco_warning_handler();
-    physics::PlantConfig pc;
-    pc.supply_mv = bo.supply_mv;
-    pc.ambient_dc = bo.ambient_dc;
-    pc.mjcf_path = bo.mjcf;
-    for (const auto& so : bo.servos) {
-      physics::PlantJoint j;
-      j.servo_id = so.id;
-      j.model = so.model;
-      j.joint_name = so.joint;
-      const LoadOptions& l = *so.load;
-      j.load.inertia_kg_m2 = l.inertia_kg_m2;
-      j.load.mass_kg = l.mass_kg;
-      j.load.arm_m = l.arm_m;
-      j.load.friction_nm = l.friction_nm;
-      j.load.gravity = l.gravity;
-      pc.joints.push_back(j);
+    for (auto& b : buses_) recorder_->add_bus(*b->bus, std::move(b->recorded));
+    recorder_->start(observe::options_to_json(options_), options_.seed, wall_now_iso());
+    log_->info("recording every host byte and control action to {} (replay it: lss-emu replay {})", options_.record,
+               options_.record);
+  }
+
+  void finish_recording() {
+    if (!recorder_) return;
+    const std::string error = recorder_->finish();
+    if (!error.empty()) {
+      log_->error("{} (the record is incomplete)", error);
+      return;
     }
-    // MuJoCo steps on a worker thread in lockstep with the bus (threaded_plant.hpp): the I/O thread
-    // keeps the wire's pace while a large bus steps; results are identical to stepping inline.
-    return std::make_unique<physics::ThreadedPlant>(std::make_unique<physics::MujocoPlant>(pc));
+    for (std::size_t i = 0; i < buses_.size(); ++i)
+      log_->info("bus {}: recorded {} servo->host bytes (crc32 {}) in {}", buses_[i]->options.name,
+                 recorder_->out_bytes(i), observe::hex8(recorder_->out_crc32(i)), options_.record);
   }
 
   void check_baud(BusRuntime& rt, std::uint32_t host_baud) {
@@ -389,6 +394,7 @@ class Daemon final : public App {
                    b->options.name, late.count(), late.percentile_us(0.5), late.percentile_us(0.99), late.max_us(),
                    st.resyncs);
     }
+    finish_recording();
     // EEPROM images still on their way to disk are written now (each atomically).
     for (auto& b : buses_) {
       if (std::size_t left = b->writer->flush(); left > 0)
@@ -405,6 +411,7 @@ class Daemon final : public App {
   std::shared_ptr<spdlog::logger> log_;
   Clock::time_point start_;
   std::vector<std::unique_ptr<BusRuntime>> buses_;
+  std::unique_ptr<observe::Recorder> recorder_;  ///< --record; declared after buses_: removes its taps first
   std::map<std::string, std::string> ready_extra_;
   std::vector<std::function<void()>> shutdown_hooks_;
   bool stopping_ = false;

@@ -279,7 +279,7 @@ bool apply_bus_key(const TomlCtx& c, const std::string& key, const toml::node& v
 constexpr std::string_view kBusKeys =
     "name, pty, tcp, baud, model, servos, mjcf, supply_mv, ambient_dc, load, servo";
 constexpr std::string_view kTopKeys =
-    "control, scenario, state_dir, seed, allow_remote, log_level, timing, boot_delay, physics, bus, and the bus "
+    "control, scenario, record, state_dir, seed, allow_remote, log_level, timing, boot_delay, physics, bus, and the bus "
     "keys";
 
 void check_ids_cover_servo_entries(const TomlCtx& c, std::string_view path, BusOptions& b, bool ids_given) {
@@ -311,6 +311,8 @@ void load_table(const toml::table& root, const TomlCtx& c, Options& opts) {
       opts.control = need_string(c, v, p);
     } else if (key == "scenario") {
       opts.scenario = need_string(c, v, p);
+    } else if (key == "record") {
+      opts.record = need_string(c, v, p);
     } else if (key == "state_dir") {
       opts.state_dir = need_string(c, v, p);
     } else if (key == "seed") {
@@ -522,7 +524,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   app.get_formatter()->column_width(34);
 
   std::string config, pty, tcp, control, servos, model, baud, state_dir, boot_delay, mjcf, timing, seed, scenario,
-      log_level, physics;
+      log_level, physics, record;
   bool allow_remote = false, list_commands = false;
   const Options d;
   app.add_option("--config", config, "TOML bus description (several buses, per-servo settings)")
@@ -559,6 +561,9 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   app.add_option("--scenario", scenario, "TOML timeline of faults and environment changes")
       ->type_name("FILE")
       ->default_str("none");
+  app.add_option("--record", record, "write every host byte and control action, in virtual time, to FILE (lss-emu replay FILE)")
+      ->type_name("FILE")
+      ->default_str("off");
   app.add_flag("--allow-remote", allow_remote, "permit non-loopback listen addresses");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical, off")
       ->type_name("LEVEL")
@@ -621,6 +626,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
       o.seed = *v;
     }
     if (app.count("--scenario")) o.scenario = scenario;
+    if (app.count("--record")) o.record = record;
     if (allow_remote) o.allow_remote = true;
     if (app.count("--log-level")) o.log_level = check_log_level(log_level, "--log-level");
     o.list_commands = list_commands;

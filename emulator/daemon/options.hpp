@@ -65,6 +65,7 @@ struct Options {
   std::string config_file;                ///< empty: embedded default
   std::string control;                    ///< HTTP control API "HOST:PORT"; empty: off
   std::string scenario;                   ///< scenario TOML; empty: none
+  std::string record;                     ///< --record FILE: every input and output of the run, for replay; empty: off
   std::string state_dir;                  ///< EEPROM files (per-bus subdirectory); see default_state_dir()
   std::uint64_t seed = kDefaultSeed;      ///< seed of every random choice
   bool allow_remote = false;              ///< permit non-loopback listen addresses

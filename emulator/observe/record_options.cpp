@@ -1,0 +1,39 @@
+// Options <-> JSON for the record header (see record_options.hpp).
+#include "emulator/observe/record_options.hpp"
+
+namespace lss::daemon {
+
+NLOHMANN_JSON_SERIALIZE_ENUM(PhysicsKind, {{PhysicsKind::Mujoco, "mujoco"}, {PhysicsKind::Kinematic, "kinematic"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(TimingMode, {{TimingMode::Real, "real"}, {TimingMode::Fast, "fast"}})
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(LoadOptions, inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity)
+
+void to_json(nlohmann::json& j, const ServoOptions& s) {
+  j = {{"id", s.id}, {"model", s.model}, {"eeprom", s.eeprom}, {"joint", s.joint}};
+  j["serial"] = s.serial ? nlohmann::json(*s.serial) : nlohmann::json();
+  j["load"] = s.load ? nlohmann::json(*s.load) : nlohmann::json();
+}
+
+void from_json(const nlohmann::json& j, ServoOptions& s) {
+  s.id = j.value("id", s.id);
+  s.model = j.value("model", s.model);
+  s.eeprom = j.value("eeprom", s.eeprom);
+  s.joint = j.value("joint", s.joint);
+  if (j.contains("serial") && !j["serial"].is_null()) s.serial = j["serial"].get<std::uint32_t>();
+  if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
+}
+
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, baud, model, ids, mjcf, supply_mv,
+                                                ambient_dc, load, servos)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, scenario, record, state_dir, seed,
+                                                allow_remote, log_level, list_commands, timing, boot_delay_s,
+                                                physics, buses)
+
+}  // namespace lss::daemon
+
+namespace lss::observe {
+
+nlohmann::json options_to_json(const daemon::Options& opts) { return opts; }
+
+daemon::Options options_from_json(const nlohmann::json& j) { return j.get<daemon::Options>(); }
+
+}  // namespace lss::observe
