@@ -12,7 +12,7 @@ bus::BusConfig bus_config(const Options& opts, const BusOptions& bo) {
   bus::BusConfig bc;
   bc.name = bo.name;
   bc.baud = bo.baud;
-  bc.timing = opts.timing == TimingMode::Fast ? bus::Timing::Fast : bus::Timing::Real;
+  bc.timing = opts.timing;
   bc.boot_delay_us = static_cast<TimeUs>(opts.boot_delay_s * 1e6 + 0.5);
   bc.seed = opts.seed;
   for (std::size_t slot = 0; slot < bo.servos.size(); ++slot) {

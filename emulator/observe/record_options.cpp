@@ -4,7 +4,14 @@
 namespace lss::daemon {
 
 NLOHMANN_JSON_SERIALIZE_ENUM(PhysicsKind, {{PhysicsKind::Mujoco, "mujoco"}, {PhysicsKind::Kinematic, "kinematic"}})
-NLOHMANN_JSON_SERIALIZE_ENUM(TimingMode, {{TimingMode::Real, "real"}, {TimingMode::Fast, "fast"}})
+}  // namespace lss::daemon
+
+namespace lss::bus {
+NLOHMANN_JSON_SERIALIZE_ENUM(Timing, {{Timing::Real, "real"}, {Timing::Fast, "fast"}})
+}  // namespace lss::bus
+
+namespace lss::daemon {
+
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(LoadOptions, inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity)
 
 void to_json(nlohmann::json& j, const ServoOptions& s) {

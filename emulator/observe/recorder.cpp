@@ -19,6 +19,7 @@ struct Recorder::Tap final : bus::BusObserver {
   std::uint64_t out_bytes = 0;
   std::uint32_t out_crc = 0;
 
+  bus::EventMask events() const override { return bus::kInputEvents | bus::kByteEvents; }
   void on_input(const bus::BusInput& input, TimeUs at_us) override {
     recorder->write(input_line_body(input, at_us, index));
   }

@@ -4,7 +4,8 @@ queries, a broadcast both servos answer at once, random corrupt_reply faults,
 a power cycle, a supply change) with --record, then `lss-emu replay` it twice
 as fast as possible and once at another speed: the bytes the host read from
 the pty, the record's own digest and every replay's output agree byte for
-byte. A truncated or damaged record is refused with the byte offset (exit 2)."""
+byte, and their sniffer lines and traces agree with each other. A truncated
+or damaged record is refused with the byte offset (exit 2)."""
 import json
 import os
 import subprocess
@@ -82,18 +83,26 @@ class RecordAndReplay(unittest.TestCase):
         self.assertEqual(end["out_bytes"], len(self.live))
         self.assertEqual(end["out_crc32"], "%08x" % zlib.crc32(self.live))
 
-    def test_replays_reproduce_the_live_bytes(self):
-        outputs = []
+    def test_replays_reproduce_the_live_bytes_sniff_and_trace(self):
+        outputs, sniffs, traces = [], [], []
         for args in (["--as-fast-as-possible"], ["--as-fast-as-possible"], ["--speed", "8"]):
-            out = os.path.join(self.d.workdir, "out%d.bin" % len(outputs))
-            r = replay(self.record, *args, "--output", out)
+            n = len(outputs)
+            out, sniff, trace = (os.path.join(self.d.workdir, "%s%d" % (k, n)) for k in ("out", "sniff", "trace"))
+            r = replay(self.record, *args, "--output", out, "--sniff", sniff, "--trace", trace)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             self.assertIn(b"replay: output identical (%d bytes, crc32 %08x)" % (len(self.live), zlib.crc32(self.live)),
                           r.stdout)
-            with open(out, "rb") as f:
-                outputs.append(f.read())
+            for path, acc in ((out, outputs), (sniff, sniffs), (trace, traces)):
+                with open(path, "rb") as f:
+                    acc.append(f.read())
         for o in outputs:
             self.assertEqual(o, self.live)
+        self.assertIn(b'"dir":"host"', sniffs[0].replace(b" ", b""))
+        self.assertGreater(traces[0].count(b"\n"), 100)
+        self.assertEqual(sniffs[1], sniffs[0])
+        self.assertEqual(sniffs[2], sniffs[0])
+        self.assertEqual(traces[1], traces[0])
+        self.assertEqual(traces[2], traces[0])
 
     def refused(self, text):
         path = os.path.join(self.d.workdir, "bad.rec")
