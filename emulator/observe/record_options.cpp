@@ -29,10 +29,11 @@ void from_json(const nlohmann::json& j, ServoOptions& s) {
   if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
 }
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, baud, model, ids, mjcf, supply_mv,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, rfc2217, baud, model, ids, mjcf, supply_mv,
                                                 ambient_dc, load, servos)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, scenario, record, state_dir, seed,
-                                                allow_remote, log_level, list_commands, timing, boot_delay_s,
+                                                allow_remote, control_token_file, no_auth, log_level,
+                                                list_commands, list_faults, timing, boot_delay_s,
                                                 physics, buses)
 
 }  // namespace lss::daemon
