@@ -10,11 +10,11 @@ target_include_directories(lss_write_behind_store PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_write_behind_store PUBLIC Threads::Threads)
 
 # The daemon: buses, endpoints, event logs and the control API (lss::control::attach, app.hpp).
-add_library(lss_daemon STATIC daemon.cpp driver.cpp event_log.cpp logging.cpp)
+add_library(lss_daemon STATIC daemon.cpp driver.cpp event_log.cpp logging.cpp bus_setup.cpp)
 target_include_directories(lss_daemon PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_daemon PUBLIC lss_daemon_options lss_bus lss_physics lss_eeprom_store lss_io
-                      lss_write_behind_store lss_observe lss_control spdlog::spdlog nlohmann_json::nlohmann_json)
+                      lss_write_behind_store lss_observe lss_record lss_control spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(lss-emu main.cpp)
-target_link_libraries(lss-emu PRIVATE lss_daemon lss_control lss_protocol)
+target_link_libraries(lss-emu PRIVATE lss_daemon lss_replay lss_control lss_protocol)
 set_target_properties(lss-emu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,7 +1,8 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
 // prints the command table for --list-commands (the fault-kind table for
-// --list-faults), hands `lss-emu ctl ...` to the
-// control client, and otherwise runs the daemon until SIGINT/SIGTERM.
+// --list-faults), hands `lss-emu ctl ...` to the control client and
+// `lss-emu replay ...` to the replayer, and otherwise runs the daemon until
+// SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
 
@@ -10,6 +11,7 @@
 #include "emulator/daemon/daemon.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/options.hpp"
+#include "emulator/observe/record_replay.hpp"
 #include "protocol/command.hpp"
 #include "protocol/markdown.hpp"
 
@@ -18,6 +20,7 @@ int main(int argc, char** argv) {
   if (argc > 1 && std::strcmp(argv[1], "ctl") == 0) {
     return lss::control::run_ctl(argc, argv);
   }
+  if (argc > 1 && std::strcmp(argv[1], "replay") == 0) return lss::observe::run_replay_command(argc, argv);
   auto cl = lss::daemon::parse_command_line(argc, argv);
   if (cl.exit_code) return *cl.exit_code;
   if (cl.options.list_commands) {

@@ -1,0 +1,157 @@
+// `lss-emu replay FILE [--speed N | --as-fast-as-possible] [--output FILE]
+// [--sniff FILE] [--trace FILE.csv]`: the command line of the replayer (see
+// record_replay.hpp, docs/replay.md). The sniffer and the trace are the
+// daemon's own (sniffer.hpp, trace.hpp), fed by the replayed buses.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <ctime>
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+#include "emulator/observe/record_replay.hpp"
+#include "emulator/observe/sniffer.hpp"
+#include "emulator/observe/trace.hpp"
+
+namespace lss::observe {
+
+namespace {
+
+struct ReplayCommand {
+  std::string record;
+  double speed = 1.0;
+  bool as_fast_as_possible = false;
+  std::string output;
+  std::string sniff;
+  std::string sniff_format = "json";
+  std::string trace;
+  double trace_rate_hz = 100.0;
+};
+
+/// FILE for one bus, FILE.<bus name> for each of several.
+std::string per_bus_path(const std::string& path, Replayer& r, std::size_t bus) {
+  return r.bus_count() == 1 || path == "-" ? path : path + "." + r.bus(bus).config().name;
+}
+
+/// The record's "created" (ISO-8601 UTC, to the second) in µs since the epoch; 0 if unreadable.
+std::int64_t created_epoch_us(const std::string& created) {
+  std::tm tm{};
+  if (!strptime(created.c_str(), "%Y-%m-%dT%H:%M:%SZ", &tm)) return 0;
+  return static_cast<std::int64_t>(timegm(&tm)) * 1'000'000;
+}
+
+/// Parses argv[2..]; returns an exit code when parsing ends the run (help, error).
+std::optional<int> parse(int argc, const char* const* argv, ReplayCommand& cmd) {
+  CLI::App app{"Re-runs a record made with --record in virtual time, with no host, and checks that the servo->host "
+               "bytes come out exactly as recorded.",
+               "lss-emu replay"};
+  app.add_option("FILE", cmd.record, "the record (--record FILE of a daemon run)")->required();
+  auto* speed = app.add_option("--speed", cmd.speed, "virtual time runs N times as fast as real time (default 1)")
+                    ->check(CLI::PositiveNumber);
+  app.add_flag("--as-fast-as-possible", cmd.as_fast_as_possible, "do not wait for the wall clock at all")
+      ->excludes(speed);
+  app.add_option("--output", cmd.output,
+                 "write the replayed servo->host bytes, raw, to FILE (several buses: FILE.<bus name>)");
+  app.add_option("--sniff", cmd.sniff, "write the sniffer's lines of the replayed buses to FILE (- = stderr)");
+  app.add_option("--sniff-format", cmd.sniff_format, "json or text")->check(CLI::IsMember({"json", "text"}));
+  app.add_option("--trace", cmd.trace, "write the state trace (CSV) of the replayed buses to FILE");
+  app.add_option("--trace-rate", cmd.trace_rate_hz, "trace samples per second (default 100)")
+      ->check(CLI::PositiveNumber);
+  try {
+    app.parse(argc - 1, argv + 1);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "lss-emu replay: error: " << e.what() << "\n";
+    return 2;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int run_replay_command(int argc, const char* const* argv) {
+  ReplayCommand cmd;
+  if (auto code = parse(argc, argv, cmd)) return *code;
+  Record record;
+  try {
+    record = read_record(cmd.record);
+  } catch (const RecordError& e) {
+    std::cerr << "lss-emu replay: error: " << cmd.record << ": " << e.what() << "\n";
+    return 2;
+  }
+  std::unique_ptr<Replayer> replayer;
+  try {
+    replayer = std::make_unique<Replayer>(record);
+  } catch (const std::exception& e) {
+    std::cerr << "lss-emu replay: error: " << cmd.record << ": " << e.what() << "\n";
+    return 2;
+  }
+  std::vector<std::unique_ptr<std::ofstream>> outputs;
+  if (!cmd.output.empty()) {
+    for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
+      const std::string path = per_bus_path(cmd.output, *replayer, b);
+      outputs.push_back(std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc));
+      if (!*outputs.back()) {
+        std::cerr << "lss-emu replay: error: --output " << path << ": cannot write it\n";
+        return 2;
+      }
+    }
+    replayer->on_output([&outputs](std::size_t bus, std::span<const std::uint8_t> bytes, TimeUs) {
+      outputs[bus]->write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    });
+  }
+  // The sniffer's wall clock is the record's start plus virtual time, so replays agree line for line.
+  const std::int64_t wall0_us = created_epoch_us(record.header.created);
+  std::vector<std::unique_ptr<Sniffer>> sniffers;
+  std::vector<std::unique_ptr<SniffFile>> sniff_files;
+  std::vector<std::unique_ptr<TraceRecorder>> traces;
+  try {
+    for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
+      if (!cmd.sniff.empty()) {
+        sniffers.push_back(std::make_unique<Sniffer>(replayer->bus(b), [wall0_us](TimeUs t) { return wall0_us + t; }));
+        sniff_files.push_back(std::make_unique<SniffFile>(*sniffers.back(), per_bus_path(cmd.sniff, *replayer, b),
+                                                          cmd.sniff_format == "text" ? SniffFormat::Text
+                                                                                     : SniffFormat::Json,
+                                                          std::size_t{1} << 30));
+      }
+      if (!cmd.trace.empty())
+        traces.push_back(std::make_unique<TraceRecorder>(replayer->bus(b), per_bus_path(cmd.trace, *replayer, b),
+                                                         cmd.trace_rate_hz));
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "lss-emu replay: error: " << e.what() << "\n";
+    return 2;
+  }
+  replayer->run({cmd.speed, cmd.as_fast_as_possible});
+  for (auto& o : outputs) o->flush();
+  std::uint64_t lost = 0;
+  for (auto& f : sniff_files) {
+    f->flush();
+    lost += f->dropped();
+  }
+  for (auto& t : traces) {
+    t->flush();
+    lost += t->dropped();
+  }
+  if (lost > 0) {
+    std::cout << "replay: " << lost << " sniffer/trace line(s) lost (the disk fell behind): output incomplete" << std::endl;
+    return 1;
+  }
+  if (const auto& d = replayer->divergence()) {
+    std::cout << "replay: output differs from the record: " << d->what << std::endl;
+    return 1;
+  }
+  std::string summary;
+  for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
+    if (!summary.empty()) summary += "; ";
+    if (replayer->bus_count() > 1) summary += replayer->bus(b).config().name + ": ";
+    summary += std::to_string(replayer->out_bytes(b)) + " bytes, crc32 " + hex8(replayer->out_crc32(b));
+  }
+  std::cout << "replay: output identical (" << summary << ")" << std::endl;
+  return 0;
+}
+
+}  // namespace lss::observe
