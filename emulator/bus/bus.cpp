@@ -34,15 +34,19 @@ std::uint32_t derive_serial(std::string_view bus_name, std::size_t slot) {
 }
 
 Bus::Impl::Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromStore& s, TimeUs now_us)
-    : config(std::move(cfg)), plant(std::move(p)), store(s), rng(config.seed), host_baud(config.baud) {
+    : config(std::move(cfg)),
+      plant(std::move(p)),
+      store(s),
+      scale(TickScale::of(config.timing)),
+      rng(config.seed),
+      host_baud(config.baud) {
   validate();
   env.supply_mv = config.supply_mv;
   env.ambient_dc = config.ambient_dc;
-  now = to_ns(std::max<TimeUs>(now_us, 0));
+  now = ticks(std::max<TimeUs>(now_us, 0));
   plant->set_supply_mv(env.supply_mv);
   plant->set_ambient_dc(env.ambient_dc);
-  const bool fast = config.timing == Timing::Fast;
-  servo::ServoTiming timing{config.boot_delay_us, fast ? 0 : config.reply_latency_us};
+  servo::ServoTiming timing{config.boot_delay_us, config.reply_latency_us};
   slots.resize(config.servos.size());
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const auto& sc = config.servos[i];

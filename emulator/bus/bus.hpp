@@ -55,10 +55,20 @@ inline constexpr std::uint64_t kDefaultSeed = 1;
 /// counted (a real adapter's buffer is finite too).
 inline constexpr std::size_t kMaxHostBacklog = 65536;
 
+/// Fast timing divides every wire duration by this factor: the byte times on
+/// both lines, the firmware's reply latency and the QID<n> delay. At 115200 a
+/// byte then takes 86.8 ns instead of 86.8 µs. Everything else keeps its real
+/// duration: the boot silence, motion, physics, servo timers and the durations
+/// of faults (expiry, delay_reply, the noise rate).
+inline constexpr std::int64_t kFastTimingFactor = 1000;
+
 /// Host-visible timing of the wire.
 enum class Timing : std::uint8_t {
   Real,  ///< bytes take 10 bits / baud each way; replies wait the firmware latency
-  Fast,  ///< no baud pacing, no firmware latency (ordering and boot delay kept)
+  /// Real timing with every wire duration divided by kFastTimingFactor: within
+  /// what a host writes at once, the bytes, their order, the group-line
+  /// serialisation and the collisions are those of real timing.
+  Fast,
 };
 
 /// One servo slot on the bus: the physical servo, whatever ID it is configured to.

@@ -3,8 +3,8 @@
 // the public API), host_line.cpp (host → servos: pacing, parsers, delivery),
 // wire.cpp (servos → host: transmissions, collisions, output), fault_effects.cpp
 // (applying faults), power.cpp (power and environment) and scheduler.cpp (the
-// event loop). Virtual time is kept in nanoseconds inside so byte times at high
-// bauds do not drift; the API speaks microseconds. Nothing here reads a clock.
+// event loop). Inside, time is kept in ticks (see Ticks below); the API speaks
+// virtual microseconds. Nothing here reads a clock.
 #pragma once
 
 #include <algorithm>
@@ -25,30 +25,44 @@
 
 namespace lss::bus::detail {
 
-using Ns = std::int64_t;
-inline constexpr Ns kNeverNs = std::numeric_limits<Ns>::max();
+/// The bus's internal clock. One tick is one nanosecond of *wire* time: every
+/// wire duration (byte times, reply latency, QID delay) is computed in real
+/// nanoseconds whatever the timing, so byte times at 921600 do not drift and
+/// fast timing has exactly real timing's orderings and overlaps. A virtual
+/// microsecond is 1000 ticks under real timing and 1000 × kFastTimingFactor
+/// under fast timing: there, the wire runs kFastTimingFactor times faster than
+/// everything timed in virtual microseconds (boot, motion, physics, faults).
+using Ticks = std::int64_t;
+inline constexpr Ticks kNeverTicks = std::numeric_limits<Ticks>::max();
+
+/// Ticks per microsecond of wire time, and per second.
+inline constexpr Ticks kTicksPerWireUs = 1000;
+inline constexpr Ticks kTicksPerWireSecond = 1'000'000'000;
 
 /// Bits on the wire per byte: start bit, 8 data bits, stop bit (8N1).
 inline constexpr std::int64_t kBitsPerByte = 10;
-inline constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 
-/// Virtual microseconds to nanoseconds (kNever stays never).
-inline Ns to_ns(TimeUs us) {
-  if (us >= kNever / 1000) return kNeverNs;
-  return us * 1000;
-}
+/// Conversion between virtual microseconds (the API) and ticks.
+struct TickScale {
+  Ticks per_us = kTicksPerWireUs;  ///< ticks per virtual microsecond
 
-/// Nanoseconds to virtual microseconds, rounded up.
-inline TimeUs to_us_ceil(Ns ns) {
-  if (ns == kNeverNs) return kNever;
-  if (ns <= 0) return ns / 1000;
-  return (ns + 999) / 1000;
-}
+  static TickScale of(Timing timing) {
+    return {timing == Timing::Fast ? kTicksPerWireUs * kFastTimingFactor : kTicksPerWireUs};
+  }
+  /// Virtual µs to ticks (kNever, and anything too far to count, stays never).
+  Ticks ticks(TimeUs us) const { return us >= kNever / per_us ? kNeverTicks : us * per_us; }
+  /// Ticks to virtual µs, rounded up.
+  TimeUs us_ceil(Ticks t) const {
+    if (t == kNeverTicks) return kNever;
+    if (t <= 0) return t / per_us;
+    return (t + per_us - 1) / per_us;
+  }
+};
 
-/// Wire time of n bytes at baud (0 in Fast timing), rounded up to the ns.
-inline Ns wire_ns(std::size_t n, std::uint32_t baud, bool fast) {
-  if (fast || baud == 0) return 0;
-  const std::int64_t num = static_cast<std::int64_t>(n) * kBitsPerByte * kNsPerSecond;
+/// Wire time of n bytes at baud, rounded up to the tick (the same under both timings).
+inline Ticks wire_ticks(std::size_t n, std::uint32_t baud) {
+  if (baud == 0) return 0;
+  const std::int64_t num = static_cast<std::int64_t>(n) * kBitsPerByte * kTicksPerWireSecond;
   return (num + baud - 1) / baud;
 }
 
@@ -77,28 +91,26 @@ class Rng {
 struct Tx {
   std::uint64_t seq = 0;
   int source = 0;          ///< slot index, or a negative number per noise fault
-  Ns start = 0;            ///< first bit on the wire
+  Ticks start = 0;         ///< first bit on the wire
   std::uint32_t baud = 0;
-  bool fast = false;
   std::string bytes;
   std::vector<bool> absorbed;  ///< merged into an overlapping byte of another transmitter
   std::size_t next = 0;        ///< next byte to finish
   bool corrupted_counted = false;
   std::vector<std::uint64_t> collided_with;
 
-  Ns byte_start(std::size_t k) const { return start + wire_ns(k, baud, fast); }
-  Ns byte_end(std::size_t k) const { return start + wire_ns(k + 1, baud, fast); }
-  Ns next_end() const { return next < bytes.size() ? byte_end(next) : kNeverNs; }
-  Ns end() const { return byte_end(bytes.size() - 1); }
+  Ticks byte_start(std::size_t k) const { return start + wire_ticks(k, baud); }
+  Ticks byte_end(std::size_t k) const { return start + wire_ticks(k + 1, baud); }
+  Ticks next_end() const { return next < bytes.size() ? byte_end(next) : kNeverTicks; }
+  Ticks end() const { return byte_end(bytes.size() - 1); }
 };
 
-/// Two byte intervals share the wire: they overlap, or they start together
-/// (so zero-length bytes of Fast timing collide when simultaneous).
-inline bool overlaps(Ns s1, Ns e1, Ns s2, Ns e2) { return std::max(s1, s2) < std::min(e1, e2) || s1 == s2; }
+/// Two byte intervals share the wire.
+inline bool overlaps(Ticks s1, Ticks e1, Ticks s2, Ticks e2) { return std::max(s1, s2) < std::min(e1, e2); }
 
 /// One host byte in flight, and when its stop bit ends.
 struct HostByte {
-  Ns at;
+  Ticks at;
   std::uint8_t byte;
   std::uint32_t baud;
 };
@@ -108,7 +120,7 @@ struct HostByte {
 namespace lss::bus {
 
 struct Bus::Impl {
-  using Ns = detail::Ns;
+  using Ticks = detail::Ticks;
   using Tx = detail::Tx;
   using HostByte = detail::HostByte;
 
@@ -116,7 +128,7 @@ struct Bus::Impl {
     std::unique_ptr<servo::Servo> servo;
     servo::ReplyFn reply_fn;
     bool powered = false;
-    Ns tx_free = 0;              ///< when this servo's own transmitter is free
+    Ticks tx_free = 0;              ///< when this servo's own transmitter is free
     TimeUs last_tick_us = -1;    ///< guards against a deadline that does not move
     double direct_torque_mnm = 0.0;
   };
@@ -124,7 +136,7 @@ struct Bus::Impl {
     ActiveFault active;
     std::vector<std::size_t> slots;  ///< resolved targets
     std::uint64_t number = 0;        ///< the n of "fn"
-    Ns next_noise = detail::kNeverNs;
+    Ticks next_noise = detail::kNeverTicks;
   };
 
   BusConfig config;
@@ -132,22 +144,23 @@ struct Bus::Impl {
   servo::EepromStore& store;
   BusCounters counters;
   Environment env;
+  detail::TickScale scale;  ///< virtual µs ↔ ticks (see Ticks)
   detail::Rng rng;
   std::vector<Slot> slots;
   std::vector<BusObserver*> observers;
   OutputSink sink;
 
-  Ns now = 0;
+  Ticks now = 0;
   // host → servos
   std::deque<HostByte> host_rx;
-  Ns host_line_free = 0;
+  Ticks host_line_free = 0;
   std::uint32_t host_baud;
   std::map<std::uint32_t, protocol::Parser> parsers;
   // Group lines (`#0QD#5QD#10QD\r`): replies to a later frame of the same
   // line start after the replies to the earlier frames (see deliver()).
   bool line_open = false;          ///< the last frame was ended by '#', not a line end
-  Ns line_earlier_frames_end = 0;  ///< end of the replies to earlier frames of this line
-  Ns line_this_frame_end = 0;      ///< end of the replies to the frame being delivered
+  Ticks line_earlier_frames_end = 0;  ///< end of the replies to earlier frames of this line
+  Ticks line_this_frame_end = 0;      ///< end of the replies to the frame being delivered
   bool delivering = false;
   // servos → host
   std::vector<Tx> line;
@@ -155,7 +168,7 @@ struct Bus::Impl {
   std::vector<std::uint8_t> out_run;
   TimeUs out_run_us = 0;
   // physics
-  Ns next_physics = 0;
+  Ticks next_physics = 0;
   // faults
   std::vector<FaultRec> faults;
   std::uint64_t next_fault_number = 1;
@@ -165,8 +178,9 @@ struct Bus::Impl {
   /// Throws std::invalid_argument naming the field of a bad configuration.
   void validate();
 
-  bool fast() const { return config.timing == Timing::Fast; }
-  TimeUs now_us() const { return detail::to_us_ceil(now); }
+  Ticks ticks(TimeUs us) const { return scale.ticks(us); }
+  TimeUs us(Ticks t) const { return scale.us_ceil(t); }
+  TimeUs now_us() const { return us(now); }
   bool any_powered() const {
     for (const Slot& s : slots)
       if (s.powered) return true;
@@ -187,11 +201,13 @@ struct Bus::Impl {
   // ---- wire.cpp: servos → host ----
   /// A servo's reply, ready at ready_us: faults, then a transmission on the line.
   void enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us);
+  /// When a reply the servo timed ready_us (now_us() + a firmware delay) may start.
+  Ticks reply_ready(TimeUs ready_us) const;
   /// Flips `n` distinct bits of `text` (all of them if it has fewer).
   void flip_bits(std::string& text, std::int32_t n);
   /// The byte `next` of line[idx] finishes now: resolve overlaps and emit it.
   void finish_byte(std::size_t idx);
-  void note_collision(Tx& a, Tx& b, Ns at);
+  void note_collision(Tx& a, Tx& b, Ticks at);
   void emit(std::uint8_t byte, TimeUs at_us);
   /// Hands the bytes finished at the same microsecond to observers and the sink.
   void flush();
@@ -208,13 +224,13 @@ struct Bus::Impl {
   // ---- scheduler.cpp ----
   enum class Ev { None, Expiry, HostByte, Tick, Physics, Noise, TxByte };
   struct Next {
-    Ns at = detail::kNeverNs;
+    Ticks at = detail::kNeverTicks;
     Ev ev = Ev::None;
     std::size_t index = 0;
   };
   /// Keeps the earliest of n and (at, ev, index); ties go to the earlier Ev, then the lower index.
-  static void consider(Next& n, Ns at, Ev ev, std::size_t index);
-  Ns servo_deadline(std::size_t i) const;
+  static void consider(Next& n, Ticks at, Ev ev, std::size_t index);
+  Ticks servo_deadline(std::size_t i) const;
   Next next_event() const;
   void run_physics();
   void advance_to(TimeUs now_us_target);

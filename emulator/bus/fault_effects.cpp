@@ -38,7 +38,7 @@ ActiveFault Bus::Impl::add_fault(const FaultSpec& spec) {
   rec.active.spec = spec;
   rec.active.added_us = now_us();
   if (spec.duration_us) rec.active.expires_us = rec.active.added_us + *spec.duration_us;
-  if (spec.kind == FaultKind::Noise) rec.next_noise = now + kNsPerSecond / spec.bytes_per_s;
+  if (spec.kind == FaultKind::Noise) rec.next_noise = now + ticks(1'000'000) / spec.bytes_per_s;
   faults.push_back(rec);
   reapply(rec.slots);
   return rec.active;
@@ -77,7 +77,8 @@ void Bus::Impl::reapply(const std::vector<std::size_t>& affected) {
 }
 
 void Bus::Impl::emit_noise(FaultRec& f) {
-  const Ns interval = std::max<Ns>(1, kNsPerSecond / f.active.spec.bytes_per_s);
+  // The rate is in virtual time (bytes per second of the wall clock, also under fast timing).
+  const Ticks interval = std::max<Ticks>(1, ticks(1'000'000) / f.active.spec.bytes_per_s);
   f.next_noise += interval;
   if (!rng.chance(f.active.spec.probability)) return;
   Tx tx;
@@ -85,7 +86,6 @@ void Bus::Impl::emit_noise(FaultRec& f) {
   tx.source = -static_cast<int>(f.number);
   tx.start = now;
   tx.baud = host_baud;
-  tx.fast = fast();
   tx.bytes.assign(1, static_cast<char>(rng.below(256)));
   tx.absorbed.assign(1, false);
   ++counters.noise_bytes;

@@ -15,8 +15,8 @@ void Bus::Impl::host_write(std::span<const std::uint8_t> bytes, std::uint32_t ba
       ++counters.host_bytes_overflowed;
       continue;
     }
-    const Ns start = std::max(now, host_line_free);
-    const Ns at = start + wire_ns(1, baud, fast());
+    const Ticks start = std::max(now, host_line_free);
+    const Ticks at = start + wire_ticks(1, baud);
     host_line_free = at;
     host_rx.push_back({at, b, baud});
   }
@@ -25,7 +25,7 @@ void Bus::Impl::host_write(std::span<const std::uint8_t> bytes, std::uint32_t ba
 void Bus::Impl::arrive(const HostByte& hb) {
   ++counters.bytes_in;
   host_baud = hb.baud;
-  for (auto* o : observers) o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), to_us_ceil(hb.at));
+  for (auto* o : observers) o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), us(hb.at));
   // Servos listening at another baud sample garbage: their parsers lose sync.
   for (auto& [baud, parser] : parsers)
     if (baud != hb.baud) parser.reset();

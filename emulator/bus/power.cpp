@@ -12,7 +12,7 @@ void Bus::Impl::set_power(std::size_t i, bool on) {
   Slot& s = slots[i];
   if (on) {
     if (!any_powered()) {
-      const Ns period = to_ns(plant->period_us());
+      const Ticks period = ticks(plant->period_us());
       next_physics = ((now + period - 1) / period) * period;
     }
     s.powered = true;

@@ -6,22 +6,22 @@ namespace lss::bus {
 
 using namespace detail;
 
-void Bus::Impl::consider(Next& n, Ns at, Ev ev, std::size_t index) {
+void Bus::Impl::consider(Next& n, Ticks at, Ev ev, std::size_t index) {
   // Ties go to the earlier category (Ev order), then the lower index.
   if (at < n.at || (at == n.at && ev < n.ev)) n = {at, ev, index};
 }
 
-Ns Bus::Impl::servo_deadline(std::size_t i) const {
+Ticks Bus::Impl::servo_deadline(std::size_t i) const {
   const TimeUs d = slots[i].servo->next_deadline_us();
-  if (d == kNever) return kNeverNs;
-  return to_ns(std::max(d, slots[i].last_tick_us + 1));
+  if (d == kNever) return kNeverTicks;
+  return ticks(std::max(d, slots[i].last_tick_us + 1));
 }
 
 Bus::Impl::Next Bus::Impl::next_event() const {
   Next n;
   for (std::size_t i = 0; i < faults.size(); ++i) {
-    if (faults[i].active.expires_us) consider(n, to_ns(*faults[i].active.expires_us), Ev::Expiry, i);
-    if (faults[i].next_noise != kNeverNs) consider(n, faults[i].next_noise, Ev::Noise, i);
+    if (faults[i].active.expires_us) consider(n, ticks(*faults[i].active.expires_us), Ev::Expiry, i);
+    if (faults[i].next_noise != kNeverTicks) consider(n, faults[i].next_noise, Ev::Noise, i);
   }
   if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
   for (std::size_t i = 0; i < slots.size(); ++i) consider(n, servo_deadline(i), Ev::Tick, i);
@@ -38,11 +38,11 @@ void Bus::Impl::run_physics() {
     plant->command(i, slots[i].servo->control(plant->reading(i), t, period_s));
   }
   plant->step();
-  next_physics += to_ns(plant->period_us());
+  next_physics += ticks(plant->period_us());
 }
 
 void Bus::Impl::advance_to(TimeUs now_us_target) {
-  const Ns target = to_ns(now_us_target);
+  const Ticks target = ticks(now_us_target);
   for (;;) {
     const Next n = next_event();
     if (n.ev == Ev::None || n.at > target) break;
@@ -80,7 +80,7 @@ void Bus::Impl::advance_to(TimeUs now_us_target) {
 
 TimeUs Bus::Impl::next_event_us() const {
   const Next n = next_event();
-  return n.ev == Ev::None ? kNever : to_us_ceil(n.at);
+  return n.ev == Ev::None ? kNever : us(n.at);
 }
 
 }  // namespace lss::bus

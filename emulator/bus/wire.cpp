@@ -9,11 +9,20 @@ namespace lss::bus {
 
 using namespace detail;
 
+Bus::Impl::Ticks Bus::Impl::reply_ready(TimeUs ready_us) const {
+  // The servo times a reply from the microsecond it was handed the frame
+  // (now_us()); the difference is firmware time, a wire duration: it is counted
+  // at wire scale from now rounded up to a wire microsecond, which under real
+  // timing is exactly ticks(ready_us).
+  const Ticks base = (now + kTicksPerWireUs - 1) / kTicksPerWireUs * kTicksPerWireUs;
+  return std::max(now, base + (ready_us - now_us()) * kTicksPerWireUs);
+}
+
 void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us) {
   Slot& s = slots[i];
   if (!s.powered || reply.size == 0) return;
   std::string text(reply.view());
-  Ns ready = std::max(now, to_ns(ready_us));
+  Ticks ready = reply_ready(ready_us);
   for (auto& f : faults) {
     if (!targets(f, i)) continue;
     const auto& spec = f.active.spec;
@@ -26,7 +35,7 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
         break;
       case FaultKind::DelayReply:
         if (rng.chance(spec.probability)) {
-          ready += static_cast<Ns>(spec.delay_ms) * 1'000'000;
+          ready += ticks(static_cast<TimeUs>(spec.delay_ms) * 1000);  // virtual time, not wire time
           ++counters.replies_delayed;
         }
         break;
@@ -55,14 +64,13 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   // firmware 370 promises. Servos answering the same frame still collide.
   if (delivering) tx.start = std::max(tx.start, line_earlier_frames_end);
   tx.baud = s.servo->session_baud();
-  tx.fast = fast();
   tx.bytes = std::move(text);
   tx.absorbed.assign(tx.bytes.size(), false);
   tx.corrupted_counted = false;
-  s.tx_free = tx.start + wire_ns(tx.bytes.size(), tx.baud, tx.fast);
+  s.tx_free = tx.start + wire_ticks(tx.bytes.size(), tx.baud);
   if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
   ++counters.replies_out;
-  for (auto* o : observers) o->on_reply(i, reply.view(), to_us_ceil(tx.start));
+  for (auto* o : observers) o->on_reply(i, reply.view(), us(tx.start));
   line.push_back(std::move(tx));
 }
 
@@ -83,11 +91,11 @@ void Bus::Impl::finish_byte(std::size_t idx) {
   const std::size_t k = t.next++;
   if (!t.absorbed[k]) {
     std::uint8_t value = static_cast<std::uint8_t>(t.bytes[k]);
-    const Ns s = t.byte_start(k), e = t.byte_end(k);
+    const Ticks s = t.byte_start(k), e = t.byte_end(k);
     for (Tx& u : line) {
       if (u.seq == t.seq || u.source == t.source) continue;
       for (std::size_t j = 0; j < u.bytes.size(); ++j) {
-        const Ns us = u.byte_start(j), ue = u.byte_end(j);
+        const Ticks us = u.byte_start(j), ue = u.byte_end(j);
         if (us > e) break;
         if (!overlaps(s, e, us, ue)) continue;
         // Collision rule: the receiver sees the wired-AND of both bytes
@@ -101,12 +109,12 @@ void Bus::Impl::finish_byte(std::size_t idx) {
         note_collision(t, u, e);
       }
     }
-    emit(value, to_us_ceil(e));
+    emit(value, us(e));
   }
   if (t.next >= t.bytes.size()) line.erase(line.begin() + static_cast<std::ptrdiff_t>(idx));
 }
 
-void Bus::Impl::note_collision(Tx& a, Tx& b, Ns at) {
+void Bus::Impl::note_collision(Tx& a, Tx& b, Ticks at) {
   if (std::find(a.collided_with.begin(), a.collided_with.end(), b.seq) != a.collided_with.end()) return;
   a.collided_with.push_back(b.seq);
   b.collided_with.push_back(a.seq);
@@ -118,7 +126,7 @@ void Bus::Impl::note_collision(Tx& a, Tx& b, Ns at) {
     }
   }
   const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
-  for (auto* o : observers) o->on_collision(slot_of(a), slot_of(b), to_us_ceil(at));
+  for (auto* o : observers) o->on_collision(slot_of(a), slot_of(b), us(at));
 }
 
 void Bus::Impl::emit(std::uint8_t byte, TimeUs at_us) {

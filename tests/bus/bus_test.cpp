@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -127,12 +128,40 @@ TEST(Wire, CommandHandledWhenItsLastByteArrivesWhateverTheBurst) {
   EXPECT_GE(r.out.back().at, kBooted + 10'000 + wire_us(2) + 150 + wire_us(7));
 }
 
-TEST(Wire, FastTimingHasNoPacingNoLatency) {
-  Rig r({5}, bus::Timing::Fast);
-  r.send("#5QID\r", kBooted);
-  r.bus->advance_to(kBooted);
-  EXPECT_EQ(r.text(), "*5QID5\r");
-  EXPECT_EQ(r.out.back().at, kBooted);
+TEST(Wire, FastTimingIsRealTimingWithTheWireSpedUp) {
+  Rig real({5}), fast({5}, bus::Timing::Fast);
+  for (Rig* r : {&real, &fast}) {
+    r->send("#5QID\r", kBooted);
+    r->bus->advance_to(kBooted + 5'000);
+  }
+  ASSERT_EQ(fast.text(), "*5QID5\r");
+  // Real: 6 bytes in, 150 µs, 7 bytes out = 1278.5 µs; fast: a kFastTimingFactor-th of it, rounded up to the µs.
+  const double real_us = wire_us(6) + 150 + wire_us(7);
+  EXPECT_EQ(real.out.back().at, kBooted + static_cast<TimeUs>(std::ceil(real_us)));
+  EXPECT_EQ(fast.out.back().at,
+            kBooted + static_cast<TimeUs>(std::ceil(real_us / static_cast<double>(bus::kFastTimingFactor))));
+  EXPECT_GT(fast.out.back().at, kBooted) << "sped up, not removed";
+}
+
+TEST(Wire, FastTimingAnswersAGroupLineToSeveralServosInOrder) {
+  // Issue 11: with the wire's durations removed these replies collided into garbage.
+  Rig r({0, 1}, bus::Timing::Fast);
+  r.send("#0QD0QC0#0QS0#1QD\r", kBooted);
+  r.bus->advance_to(kBooted + 100);
+  EXPECT_EQ(r.text(), "*0QD0\r*0QC60\r*0QS0\r*1QD0\r");
+  EXPECT_EQ(r.bus->counters().collisions, 0u);
+}
+
+TEST(Wire, FastTimingCollidesWhereRealTimingDoes) {
+  auto run = [](bus::Timing timing) {
+    Rig r({1, 2}, timing);
+    r.send("#1QD\r#2QD\r", kBooted);  // written back to back: the replies overlap
+    r.bus->advance_to(kBooted + 10'000);
+    EXPECT_EQ(r.bus->counters().collisions, 1u);
+    return r.text();
+  };
+  const std::string real = run(bus::Timing::Real);
+  EXPECT_EQ(run(bus::Timing::Fast), real) << "same seed, same garbage";
 }
 
 TEST(Wire, BootSilenceIsKeptInFastTiming) {

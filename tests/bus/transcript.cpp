@@ -354,7 +354,14 @@ namespace {
 
 class Runner {
  public:
-  explicit Runner(const Transcript& t) : t_(t), host_baud_(t.setup.baud) { make_bus(0); }
+  /// Checks the expectations under the transcript's timing.
+  explicit Runner(const Transcript& t) : t_(t), timing_(t.setup.timing), check_(true), host_baud_(t.setup.baud) {
+    make_bus(0);
+  }
+  /// Plays the host's side only, under `timing` (see play_output).
+  Runner(const Transcript& t, bus::Timing timing) : t_(t), timing_(timing), check_(false), host_baud_(t.setup.baud) {
+    make_bus(0);
+  }
 
   std::string run() {
     for (const auto& st : t_.steps) {
@@ -365,11 +372,19 @@ class Runner {
         return o.str();
       }
     }
-    const TimeUs end = std::max(now_, cursor_) + kTailUs;
+    const TimeUs end = std::max({now_, cursor_, window_end_}) + kTailUs;
     advance(end);
+    if (!check_) return "";
     if (pending() > 0)
       return t_.file.filename().string() + ": unexpected output after the last step: " + describe_pending();
     return "";
+  }
+
+  /// Every byte received so far.
+  std::string output() const {
+    std::string s;
+    for (const auto& o : out_) s += static_cast<char>(o.byte);
+    return s;
   }
 
  private:
@@ -377,7 +392,7 @@ class Runner {
     bus::BusConfig cfg;
     cfg.name = "transcript";
     cfg.baud = t_.setup.baud;
-    cfg.timing = t_.setup.timing;
+    cfg.timing = timing_;
     cfg.boot_delay_us = t_.setup.boot_delay_us;
     cfg.reply_latency_us = t_.setup.latency_us;
     cfg.seed = t_.setup.seed;
@@ -426,9 +441,15 @@ class Runner {
     if (st.at_us) {
       advance(*st.at_us);
       cursor_ = *st.at_us;
-      if (pending() > 0) return "unexpected output before this step: " + describe_pending();
+      if (check_ && pending() > 0) return "unexpected output before this step: " + describe_pending();
     }
     using K = Step::Kind;
+    const bool expectation = st.kind == K::Expect || st.kind == K::ExpectPrefix || st.kind == K::ExpectGarbage ||
+                             st.kind == K::Silence || st.kind == K::Counter;
+    if (!check_ && expectation) {
+      if (st.kind != K::Counter) window_end_ = std::max(window_end_, cursor_ + st.within_us);
+      return "";
+    }
     switch (st.kind) {
       case K::Send:
         bus_->host_write(std::span(reinterpret_cast<const std::uint8_t*>(st.text.data()), st.text.size()), cursor_,
@@ -539,6 +560,9 @@ class Runner {
   };
 
   const Transcript& t_;
+  const bus::Timing timing_;
+  const bool check_;
+  TimeUs window_end_ = 0;  ///< play mode: the end of the latest expectation window
   servo::MemoryEepromStore store_;
   std::unique_ptr<bus::Bus> bus_;
   std::vector<OutByte> out_;
@@ -549,6 +573,13 @@ class Runner {
 };
 
 }  // namespace
+
+std::string play_output(const Transcript& t, bus::Timing timing) {
+  Runner r(t, timing);
+  const std::string err = r.run();
+  if (!err.empty()) throw std::runtime_error(err);
+  return r.output();
+}
 
 std::string run(const Transcript& t) {
   try {

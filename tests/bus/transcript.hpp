@@ -66,6 +66,12 @@ Transcript parse_text(const std::string& text, const std::filesystem::path& name
 /// Runs it; returns "" on success, else a report with expected vs got and timestamps.
 std::string run(const Transcript& t);
 
+/// Plays only the host's side of it (writes, baud changes, power, faults,
+/// restarts, supply, at their times) under `timing`, expectations unchecked,
+/// and returns every byte the host receives up to the end of the last
+/// expectation's window plus the tail (the same end under both timings).
+std::string play_output(const Transcript& t, bus::Timing timing);
+
 /// Every byte string the host sends in a transcript (for coverage checks).
 std::vector<std::string> host_texts(const Transcript& t);
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "protocol/command.hpp"
@@ -41,6 +42,31 @@ TEST_P(Transcript, Plays) {
   ASSERT_FALSE(t.steps.empty()) << GetParam();
   const std::string report = transcript::run(t);
   EXPECT_EQ(report, "") << "\n" << report;
+}
+
+// Fast timing is real timing with the wire sped up (bus::kFastTimingFactor): the
+// host must receive the same bytes, collision garbage included. The one kind of
+// exception is a transcript that times a host write (or a fault's wall-clock
+// event) to land during a reply under real timing: the reply is long over
+// under fast timing. Each is listed with its reason, and must still differ.
+const std::map<std::string, std::string>& timing_exceptions() {
+  static const std::map<std::string, std::string> kExceptions = {
+      {"write_during_reply", "the second query is written 900 us after the first, during servo 1's reply under "
+                             "real timing; under fast timing that reply ended 1.8 us after the first query"},
+  };
+  return kExceptions;
+}
+
+TEST_P(Transcript, SameBytesUnderBothTimings) {
+  const auto t = transcript::parse(GetParam());
+  const std::string real = transcript::play_output(t, bus::Timing::Real);
+  const std::string fast = transcript::play_output(t, bus::Timing::Fast);
+  const auto it = timing_exceptions().find(GetParam().stem().string());
+  if (it == timing_exceptions().end()) {
+    EXPECT_EQ(transcript::escape(fast), transcript::escape(real)) << "fast timing changed what the host receives";
+  } else {
+    EXPECT_NE(fast, real) << "listed as an exception (" << it->second << ") but the bytes are equal: unlist it";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Golden, Transcript, testing::ValuesIn(transcript_files()), test_name);
