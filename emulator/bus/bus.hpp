@@ -149,6 +149,9 @@ class Bus {
   /// Physics makes this at most one period away while any servo is powered.
   TimeUs next_event_us() const;
 
+  /// No host byte is in flight and no reply (or noise byte) is queued or being sent.
+  bool wire_idle() const;
+
   /// Where reply bytes go (every endpoint sees every reply: the io layer fans out).
   void set_output_sink(OutputSink sink);
 

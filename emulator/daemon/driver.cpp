@@ -78,9 +78,20 @@ void BusDriver::host_input(std::span<const std::uint8_t> bytes, std::uint32_t ho
   if (stopped_) return;
   TimeUs now = sync();
   bus_.host_write(bytes, now, host_baud);
-  bus_.advance_to(now);  // what is due at once (fast timing: frames and replies)
+  bus_.advance_to(now);
+  finish_wire_burst();
   flush();
   arm();
+}
+
+void BusDriver::finish_wire_burst() {
+  if (bus_.config().timing != bus::Timing::Fast) return;
+  const TimeUs horizon = clock_now_us() + limits_.fast_lookahead_us;
+  while (!bus_.wire_idle()) {
+    const TimeUs next = bus_.next_event_us();
+    if (next > horizon) break;
+    bus_.advance_to(next);
+  }
 }
 
 void BusDriver::reschedule() {
@@ -108,6 +119,7 @@ void BusDriver::run_due() {
       return;
     }
   }
+  finish_wire_burst();
   flush();
   if (after_advance_) after_advance_(bus_.now_us());
   arm();

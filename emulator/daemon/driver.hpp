@@ -28,6 +28,12 @@ struct DriverLimits {
   TimeUs wall_budget_us = 20'000;   ///< wall time spent catching up before yielding to I/O
   TimeUs resync_lag_us = 250'000;   ///< further behind than this: forget the lag (warning)
   TimeUs late_warn_us = 20'000;     ///< behind by more than this: "physics behind" (rate-limited)
+  /// Fast timing: how far the bus may run ahead of the clock to finish what is
+  /// on the wire at once. A burst there lasts microseconds of virtual time
+  /// (a thousandth of real timing's); finishing it in the same call hands the
+  /// replies over without a timer wake-up per microsecond of it. Bounded, so
+  /// motion and physics stay on the wall clock to within this.
+  TimeUs fast_lookahead_us = 1'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
@@ -75,6 +81,8 @@ class BusDriver {
 
  private:
   void run_due();
+  /// Fast timing: advances the bus while the wire is busy, up to the clock + fast_lookahead_us.
+  void finish_wire_burst();
   /// The clock's now, after giving up the lag when the bus is too far behind (logged).
   TimeUs resync_if_far_behind();
   void flush();

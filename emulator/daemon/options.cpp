@@ -547,7 +547,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
   app.add_option("--mjcf", mjcf, "MuJoCo model; joints named lss_<id> drive servo <id>")
       ->type_name("FILE")
       ->default_str("generated");
-  app.add_option("--timing", timing, "real, or fast: no baud pacing, no firmware latency")
+  app.add_option("--timing", timing, "real, or fast: the wire and firmware latency 1000 times faster, same bytes")
       ->type_name("real|fast")
       ->default_str("real");
   app.add_option("--physics", physics, "mujoco, or kinematic: ideal joints, no MuJoCo (tests, debugging)")

@@ -1,0 +1,73 @@
+// The real-time driver of a bus (emulator/daemon/driver.*): what host_input
+// hands over before it returns. No io_context is run and nothing sleeps: only
+// what a call does synchronously is checked.
+#include "emulator/daemon/driver.hpp"
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/null_sink.h>
+
+#include <string>
+
+#include "emulator/bus/kinematic_plant.hpp"
+#include "emulator/servo/eeprom_store.hpp"
+
+using namespace lss;
+
+namespace {
+
+/// A booted bus of six servos (IDs 0-5, no boot delay) behind a driver, and what the driver outputs.
+struct Rig {
+  explicit Rig(bus::Timing timing) {
+    cfg.timing = timing;
+    cfg.baud = 921600;
+    cfg.boot_delay_us = 0;
+    for (std::uint8_t id = 0; id < 6; ++id) cfg.servos.push_back({id, "LSS-ST1", 0});
+    bus = std::make_unique<bus::Bus>(cfg, std::make_unique<bus::KinematicPlant>(cfg.servos.size()), store, 0);
+    auto log = std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>());
+    driver = std::make_unique<daemon::BusDriver>(io, *bus, daemon::BusDriver::Clock::now(), log);
+    driver->add_output([this](std::span<const std::uint8_t> bytes) { out.append(bytes.begin(), bytes.end()); });
+    driver->start(daemon::BusDriver::Clock::now());
+  }
+  void write(const std::string& s) {
+    driver->host_input(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), cfg.baud);
+  }
+  bus::BusConfig cfg;
+  servo::MemoryEepromStore store;
+  io::asio::io_context io;
+  std::unique_ptr<bus::Bus> bus;
+  std::unique_ptr<daemon::BusDriver> driver;
+  std::string out;
+};
+
+const std::string kChainedRead =
+    "#0QD0QC0QS0#1QD0QC0QS0#2QD0QC0QS0#3QD0QC0QS0#4QD0QC0QS0#5QD0QC0QS0\r";
+
+std::string chained_answer() {
+  std::string s;
+  for (int id = 0; id < 6; ++id) {
+    const std::string i = std::to_string(id);
+    s += "*" + i + "QD0\r*" + i + "QC60\r*" + i + "QS0\r";
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Driver, FastTimingAnswersAChainedReadBeforeHostInputReturns) {
+  Rig r(bus::Timing::Fast);
+  r.write(kChainedRead);
+  // Its 5.4 ms of real wire time is 5.4 us under fast timing: finished in the
+  // same call, without a timer wake-up per microsecond of it.
+  EXPECT_EQ(r.out, chained_answer());
+  EXPECT_TRUE(r.bus->wire_idle());
+  EXPECT_LE(r.bus->now_us(), r.driver->clock_now_us() + daemon::DriverLimits{}.fast_lookahead_us);
+}
+
+TEST(Driver, RealTimingKeepsTheWireOnTheClock) {
+  Rig r(bus::Timing::Real);
+  r.write(kChainedRead);
+  // Nothing is due before the clock moves on: the first frame ends 6 bytes in,
+  // its reply starts 150 µs later.
+  EXPECT_EQ(r.out, "");
+  EXPECT_FALSE(r.bus->wire_idle());
+}
