@@ -106,10 +106,9 @@ TimeUs Bus::now_us() const { return impl_->now_us(); }
 std::vector<std::size_t> Bus::slots_of_id(std::uint8_t id) const { return impl_->slots_of_id(id); }
 
 void Bus::add_observer(BusObserver* observer) {
-  if (observer && std::find(impl_->observers.begin(), impl_->observers.end(), observer) == impl_->observers.end())
-    impl_->observers.push_back(observer);
+  if (observer) impl_->add_observer(observer);
 }
 
-void Bus::remove_observer(BusObserver* observer) { std::erase(impl_->observers, observer); }
+void Bus::remove_observer(BusObserver* observer) { impl_->remove_observer(observer); }
 
 }  // namespace lss::bus

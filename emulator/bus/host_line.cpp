@@ -25,15 +25,19 @@ void Bus::Impl::host_write(std::span<const std::uint8_t> bytes, std::uint32_t ba
 void Bus::Impl::arrive(const HostByte& hb) {
   ++counters.bytes_in;
   host_baud = hb.baud;
-  for (auto* o : observers) o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), us(hb.at));
+  notify(kByteEvents, [&](BusObserver* o) {
+    o->on_bytes(Direction::HostToServos, std::span(&hb.byte, 1), us(hb.at));
+  });
   // Servos listening at another baud sample garbage: their parsers lose sync.
   for (auto& [baud, parser] : parsers)
     if (baud != hb.baud) parser.reset();
   auto& parser = parsers[hb.baud];
   const auto garbage_before = parser.stats().garbage_bytes;
   auto frame = parser.push(hb.byte);
-  counters.garbage_bytes += parser.stats().garbage_bytes - garbage_before;
+  const std::uint64_t garbage = parser.stats().garbage_bytes - garbage_before;
+  counters.garbage_bytes += garbage;
   const bool line_end = hb.byte == '\r' || hb.byte == '\n';
+  if (wants(kFrameEvents | kGarbageEvents)) track_raw(hb, garbage, frame.has_value());
   if (frame) {
     if (line_open) {
       line_earlier_frames_end = std::max(line_earlier_frames_end, line_this_frame_end);
@@ -42,6 +46,7 @@ void Bus::Impl::arrive(const HostByte& hb) {
     }
     line_this_frame_end = 0;
     deliver(*frame, hb.baud);
+    if (!line_end && wants(kFrameEvents)) host_raw += static_cast<char>(hb.byte);
     line_open = !line_end;
   } else if (line_end) {
     line_open = false;
@@ -51,7 +56,7 @@ void Bus::Impl::arrive(const HostByte& hb) {
 void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
   ++counters.frames_in;
   const TimeUs t = now_us();
-  for (auto* o : observers) o->on_frame(frame, baud, t);
+  if (wants(kFrameEvents)) announce_frame(frame, baud, t);
   for (std::size_t i = 0; i < slots.size(); ++i) {
     Slot& s = slots[i];
     if (!s.powered) continue;
@@ -76,7 +81,9 @@ void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
       continue;
     }
     delivering = true;
+    frame_delivered = &frame;
     s.servo->on_frame(frame, t, s.reply_fn);
+    frame_delivered = nullptr;
     delivering = false;
   }
 }

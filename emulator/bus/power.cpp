@@ -18,6 +18,7 @@ void Bus::Impl::set_power(std::size_t i, bool on) {
     s.powered = true;
     plant->set_powered(i, true);
     s.servo->power_on(now_us());
+    announce_power(i, true);
   } else {
     s.powered = false;
     s.servo->power_off(now_us());
@@ -25,6 +26,7 @@ void Bus::Impl::set_power(std::size_t i, bool on) {
     // A reply being sent is cut where it is; queued ones never start.
     std::erase_if(line, [&](const Tx& tx) { return tx.source == static_cast<int>(i); });
     s.tx_free = 0;
+    announce_power(i, false);
   }
 }
 

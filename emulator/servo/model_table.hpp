@@ -1,4 +1,5 @@
-// Per-model facts the firmware needs: factory EEPROM defaults, firmware version
+// Per-model facts the firmware needs: factory EEPROM values (the parameter
+// table's defaults, with the model's own where a row says so), firmware version
 // numbers, physical speed limits, protection (safe-mode) limits and the motor
 // constants the control law uses. Physical figures (default and no-load speed,
 // protection limits, motor constants) come from THE physics data table,
@@ -11,27 +12,9 @@
 #include <string_view>
 
 #include "emulator/servo/controller.hpp"
+#include "emulator/servo/parameters.hpp"
 
 namespace lss::servo {
-
-/// Factory EEPROM values (what DEFAULT + CONFIRM restores), in protocol units.
-struct FactoryDefaults {
-  std::int32_t origin_ddeg = 0;              ///< CO
-  std::int32_t angular_range_ddeg = 1800;    ///< CAR
-  std::int32_t max_speed_ddeg_s = 3600;      ///< CSD (CSR is the same quantity in rpm)
-  std::int32_t led = 0;                      ///< CLED
-  std::int32_t gyre = 1;                     ///< CG
-  std::int32_t angular_stiffness = 0;        ///< CAS
-  std::int32_t holding_stiffness = 4;        ///< CAH
-  std::int32_t acceleration = 100;           ///< CAA, units of 10 °/s²
-  std::int32_t deceleration = 100;           ///< CAD, units of 10 °/s²
-  std::int32_t motion_control = 1;           ///< CEM
-  std::int32_t blink = 0;                    ///< CLB
-  std::int32_t filter_position_count = 5;    ///< CFPC
-  std::int32_t max_motor_duty = 1023;        ///< CMMD
-  std::int32_t ipe = 0;                      ///< CIPE
-  std::int32_t rc_mode = 0;                  ///< CRC: 0 serial, 1 RC position, 2 RC wheel
-};
 
 /// Safe-mode limits (Q1 reasons 1–3).
 struct ProtectionLimits {
@@ -43,15 +26,19 @@ struct ProtectionLimits {
   std::int32_t peak_current_time_us = 500'000;  ///< ... this long → reason 1
   double continuous_current_a = 1.5;         ///< I²t accumulates (I² − Ic²)·dt above this
   double i2t_budget_a2s = 6.0;               ///< accumulated excess over this → reason 1
+  std::int64_t soft_limit_time_us = 10'000'000;  ///< above continuous_current_a this long → reason 1 (SCSL default)
 };
 
 /// Everything per model.
 struct ModelSpec {
   std::string_view model;                    ///< "LSS-ST1", "LSS-HS1", "LSS-HT1"
   std::int32_t firmware_version = 370;       ///< QF
-  std::int32_t firmware_detail[3] = {370, 0, 0};  ///< QF1, QF2, QF3
+  std::int32_t firmware_detail[2] = {370, 0};  ///< QF1, QF2
+  std::string_view firmware_dotted = "370.1.4";  ///< QF3: three dotted integers
+  std::int32_t model_code = 1;               ///< QM
+  double stall_current_a = 3.9;              ///< at 12 V: CGM's 1000 per mille
   std::int32_t physical_max_speed_ddeg_s = 3900;  ///< no-load speed at 12 V: SD/WD are capped here
-  FactoryDefaults defaults;
+  FactoryValues factory{};                   ///< factory EEPROM value per parameter row (identity rows: 0)
   ProtectionLimits protection;
   ControllerMotor motor;                     ///< constants the control law needs
 };

@@ -16,7 +16,7 @@ namespace lss::servo::test {
 namespace {
 
 /// Factory max speed of a model, from the data table (never a number buried in a test).
-int factory_sd(const char* model = "LSS-ST1") { return model_spec(model).defaults.max_speed_ddeg_s; }
+int factory_sd(const char* model = "LSS-ST1") { return model_spec(model).factory[param::kMaxSpeed]; }
 std::string qsd(int ddeg_s) { return "*0QSD" + std::to_string(ddeg_s); }
 constexpr int kFromTableSd = -1000001;  // ConfigRow.factory: the table's SD (QSD) ...
 constexpr int kFromTableSr = -1000002;  // ... or SR (QSR)
@@ -46,6 +46,25 @@ TEST(ServoPower, OffIsDeafAndPowerOnRebuildsTheSession) {
   EXPECT_TRUE(r.silent("#0QSD"));
   r.boot();
   EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd()));
+}
+
+TEST(ServoPower, OffDrawsNothingAndShowsNoLiveReadings) {
+  Rig r;
+  r.boot();
+  r.send("#0D300");
+  r.settle();
+  const std::int32_t held = r.servo().snapshot().position_ddeg;
+  EXPECT_GT(r.servo().snapshot().current_ma, 0);
+  r.servo().power_off(r.now());
+  r.reading().position_rad += 20.0 * kRadPerDeg;  // turned by hand while off
+  r.run_for(10'000);
+  const ServoSnapshot s = r.servo().snapshot();
+  EXPECT_EQ(s.current_ma, 0);
+  EXPECT_EQ(s.voltage_mv, 0);
+  EXPECT_EQ(s.velocity_ddeg_s, 0);
+  EXPECT_EQ(s.position_ddeg, held) << "the last reading, not a live one";
+  EXPECT_EQ(s.status, 0);
+  EXPECT_FALSE(r.last_command().bridge_enabled);
 }
 
 TEST(ServoPower, ResetIsDeafForTheBootDelayAndRestoresTheSession) {
@@ -367,7 +386,8 @@ TEST(ServoQueries, IdentityAndFirmware) {
   EXPECT_EQ(r.query("#0QF"), "*0QF370");
   EXPECT_EQ(reply_value(r.query("#0QF1"), "*0QF"), 370);
   EXPECT_EQ(reply_value(r.query("#0QF2"), "*0QF"), 0);
-  EXPECT_EQ(reply_value(r.query("#0QF3"), "*0QF"), 0);
+  // QF3 is dotted (DESIGN.md "Newer firmware"), from the model table
+  EXPECT_EQ(r.query("#0QF3"), "*0QF" + std::string(model_spec("LSS-HS1").firmware_dotted));
   EXPECT_EQ(r.query("#0QSD"), qsd(factory_sd("LSS-HS1")));
 }
 
