@@ -34,15 +34,19 @@ std::uint32_t derive_serial(std::string_view bus_name, std::size_t slot) {
 }
 
 Bus::Impl::Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromStore& s, TimeUs now_us)
-    : config(std::move(cfg)), plant(std::move(p)), store(s), rng(config.seed), host_baud(config.baud) {
+    : config(std::move(cfg)),
+      plant(std::move(p)),
+      store(s),
+      scale(TickScale::of(config.timing)),
+      rng(config.seed),
+      host_baud(config.baud) {
   validate();
   env.supply_mv = config.supply_mv;
   env.ambient_dc = config.ambient_dc;
-  now = to_ns(std::max<TimeUs>(now_us, 0));
+  now = ticks(std::max<TimeUs>(now_us, 0));
   plant->set_supply_mv(env.supply_mv);
   plant->set_ambient_dc(env.ambient_dc);
-  const bool fast = config.timing == Timing::Fast;
-  servo::ServoTiming timing{config.boot_delay_us, fast ? 0 : config.reply_latency_us};
+  servo::ServoTiming timing{config.boot_delay_us, config.reply_latency_us};
   slots.resize(config.servos.size());
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const auto& sc = config.servos[i];
@@ -90,6 +94,7 @@ void Bus::host_write(std::span<const std::uint8_t> bytes, TimeUs now_us, std::ui
 
 void Bus::advance_to(TimeUs now_us) { impl_->advance_to(now_us); }
 TimeUs Bus::next_event_us() const { return impl_->next_event_us(); }
+bool Bus::wire_idle() const { return impl_->host_rx.empty() && impl_->line.empty(); }
 void Bus::set_output_sink(OutputSink sink) { impl_->sink = std::move(sink); }
 const BusConfig& Bus::config() const { return impl_->config; }
 const BusCounters& Bus::counters() const { return impl_->counters; }

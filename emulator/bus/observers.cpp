@@ -34,7 +34,7 @@ void Bus::Impl::track_raw(const HostByte& hb, std::uint64_t garbage, bool frame_
   if (garbage > 0) {
     host_raw.erase(0, std::min<std::size_t>(host_raw.size(), garbage));
     garbage_run += garbage;
-    garbage_run_us = to_us_ceil(hb.at);
+    garbage_run_us = us(hb.at);
   }
   // Bounded: the parser discards longer frames anyway.
   if (host_raw.size() > 2 * protocol::Parser::kMaxFrameLength)
@@ -53,27 +53,27 @@ void Bus::Impl::announce_frame(const protocol::Frame& frame, std::uint32_t baud,
   host_raw.clear();
 }
 
-void Bus::Impl::announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ns start) {
+void Bus::Impl::announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ticks start) {
   ReplyEvent e;
   e.slot = i;
   e.id = slots[i].servo->session_id();
   e.cmd = frame_delivered ? frame_delivered->spec->reply : std::string_view{};
   e.text = meant;
   e.wire = wire;
-  e.start_us = to_us_ceil(start);
+  e.start_us = us(start);
   e.query_end_us = now_us();
   e.faults = applied;
-  e.dropped = start == kNeverNs;
+  e.dropped = start == kNeverTicks;
   notify(kReplyEvents, [&](BusObserver* o) { o->on_reply(e); });
 }
 
-void Bus::Impl::announce_collision(const Tx& a, const Tx& b, Ns at) {
+void Bus::Impl::announce_collision(const Tx& a, const Tx& b, Ticks at) {
   if (!wants(kCollisionEvents)) return;
   const auto slot_of = [](const Tx& x) { return x.source >= 0 ? static_cast<std::size_t>(x.source) : SIZE_MAX; };
   const auto id_of = [this](const Tx& x) {
     return x.source >= 0 ? int{slots[static_cast<std::size_t>(x.source)].servo->session_id()} : -1;
   };
-  const CollisionEvent e{slot_of(a), slot_of(b), id_of(a), id_of(b), to_us_ceil(at)};
+  const CollisionEvent e{slot_of(a), slot_of(b), id_of(a), id_of(b), us(at)};
   notify(kCollisionEvents, [&](BusObserver* o) { o->on_collision(e); });
 }
 

@@ -214,7 +214,8 @@ const OptionDef kOptions[] = {
      }},
     {.key = "mjcf", .type_name = "FILE", .help = "MuJoCo model; joints named lss_<id> drive servo <id>",
      .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_string(in); }},
-    {.key = "timing", .type_name = "real|fast", .help = "real, or fast: no baud pacing, no firmware latency",
+    {.key = "timing", .type_name = "real|fast",
+     .help = "real, or fast: the wire and firmware latency 1000 times faster, same bytes",
      .default_text = "real",
      .top = [](const Input& in, Options& o) {
        o.timing = as_choice(in, std::array<std::string_view, 2>{"real", "fast"}) == "fast" ? bus::Timing::Fast
