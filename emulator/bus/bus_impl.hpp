@@ -141,6 +141,7 @@ struct Bus::Impl {
   std::vector<ObserverEntry> observers;
   EventMask wanted = 0;  ///< union of what the observers want: events nobody wants are not built
   int notifying = 0;
+  bool servos_hooked = false;  ///< the servos' event hooks are installed (hook_servos)
   OutputSink sink;
 
   Ns now = 0;
@@ -207,8 +208,8 @@ struct Bus::Impl {
   void announce_collision(const Tx& a, const Tx& b, Ns at);
   void announce_power(std::size_t i, bool on);
   void announce_fault(const ActiveFault& f, FaultChange change);
-  /// A servo's timers; observers hear of a boot that ends here.
-  void tick(std::size_t i);
+  /// Installs the servos' event hooks (boots, safe mode) while an observer wants them, removes them when not.
+  void hook_servos();
 
   // ---- power.cpp ----
   void set_power(std::size_t i, bool on);

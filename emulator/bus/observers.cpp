@@ -13,6 +13,7 @@ void Bus::Impl::add_observer(BusObserver* o) {
     if (e.observer == o) return;
   observers.push_back({o, o->events()});
   wanted |= o->events();
+  hook_servos();
 }
 
 void Bus::Impl::remove_observer(BusObserver* o) {
@@ -22,6 +23,7 @@ void Bus::Impl::remove_observer(BusObserver* o) {
     if (e.observer) wanted |= e.events;
   }
   if (notifying == 0) std::erase_if(observers, [](const ObserverEntry& e) { return !e.observer; });
+  hook_servos();
 }
 
 void Bus::Impl::track_raw(const HostByte& hb, std::uint64_t garbage, bool frame_done) {
@@ -89,14 +91,25 @@ void Bus::Impl::announce_fault(const ActiveFault& f, FaultChange change) {
   notify(kFaultEvents, [&](BusObserver* o) { o->on_fault(e); });
 }
 
-void Bus::Impl::tick(std::size_t i) {
-  servo::Servo& sv = *slots[i].servo;
-  slots[i].last_tick_us = now_us();
-  const bool was_booting = sv.power_state() == servo::PowerState::Booting;
-  sv.tick(now_us());
-  if (was_booting && sv.power_state() != servo::PowerState::Booting && wants(kBootEvents)) {
-    const BootEvent e{i, sv.session_id(), sv.power_state() == servo::PowerState::Rc, now_us()};
-    notify(kBootEvents, [&](BusObserver* o) { o->on_boot(e); });
+void Bus::Impl::hook_servos() {
+  const bool want = wants(kBootEvents | kSafeModeEvents);
+  if (want == servos_hooked) return;
+  servos_hooked = want;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (!want) {
+      slots[i].servo->set_event_hook({});
+      continue;
+    }
+    slots[i].servo->set_event_hook([this, i](const servo::ServoEvent& se) {
+      const servo::Servo& sv = *slots[i].servo;
+      if (se.kind == servo::ServoEvent::Kind::BootEnded) {
+        const BootEvent e{i, sv.session_id(), sv.power_state() == servo::PowerState::Rc, se.at_us};
+        notify(kBootEvents, [&](BusObserver* o) { o->on_boot(e); });
+      } else {
+        const SafeModeEvent e{i, sv.session_id(), se.safe_reason, se.at_us};
+        notify(kSafeModeEvents, [&](BusObserver* o) { o->on_safe_mode(e); });
+      }
+    });
   }
 }
 

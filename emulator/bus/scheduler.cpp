@@ -33,16 +33,9 @@ Bus::Impl::Next Bus::Impl::next_event() const {
 void Bus::Impl::run_physics() {
   const TimeUs t = now_us();
   const double period_s = static_cast<double>(plant->period_us()) * 1e-6;
-  const bool observed = wants(kSafeModeEvents);
   for (std::size_t i = 0; i < slots.size(); ++i) {
     if (!slots[i].powered) continue;
-    servo::Servo& sv = *slots[i].servo;
-    const std::int32_t safe_before = observed ? sv.safe_mode_reason() : 0;
-    plant->command(i, sv.control(plant->reading(i), t, period_s));
-    if (observed && safe_before == 0 && sv.safe_mode_reason() != 0) {
-      const SafeModeEvent e{i, sv.session_id(), sv.safe_mode_reason(), t};
-      notify(kSafeModeEvents, [&](BusObserver* o) { o->on_safe_mode(e); });
-    }
+    plant->command(i, slots[i].servo->control(plant->reading(i), t, period_s));
   }
   // Samplers read every servo and the plant between periods, before the next step starts.
   if (wants(kPhysicsEvents)) {
@@ -70,7 +63,8 @@ void Bus::Impl::advance_to(TimeUs now_us_target) {
         break;
       }
       case Ev::Tick:
-        tick(n.index);
+        slots[n.index].last_tick_us = now_us();
+        slots[n.index].servo->tick(now_us());
         break;
       case Ev::Physics:
         run_physics();

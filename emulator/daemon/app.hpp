@@ -14,6 +14,7 @@
 #include "emulator/daemon/driver.hpp"
 #include "emulator/daemon/options.hpp"
 #include "emulator/io/asio.hpp"
+#include "emulator/observe/sniffer.hpp"
 #include "emulator/time.hpp"
 
 namespace lss::daemon {
@@ -43,6 +44,9 @@ class App {
   /// How the real-time driver of bus `index` keeps time (wake-ups, re-syncs,
   /// how late reply bytes left).
   virtual const DriverStats& driver_stats(std::size_t index) const = 0;
+
+  /// The sniffer of bus `index` (subscribe to hear every frame and event; GET /v1/sniff).
+  virtual observe::Sniffer& sniffer(std::size_t index) = 0;
 
   /// Adds a field to the READY line, e.g. ("control", "http://127.0.0.1:4242").
   /// Only during attach (before READY is printed).

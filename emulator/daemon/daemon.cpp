@@ -24,6 +24,8 @@
 #include "emulator/daemon/write_behind_store.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/tcp.hpp"
+#include "emulator/observe/sniffer.hpp"
+#include "emulator/observe/trace.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/physics/servo_model.hpp"
 #include "emulator/physics/threaded_plant.hpp"
@@ -65,6 +67,9 @@ struct BusRuntime {
   std::unique_ptr<io::PtyEndpoint> pty;
   std::unique_ptr<io::TcpEndpoint> tcp;
   std::unique_ptr<EventLog> event_log;  ///< boots, safe mode: logged as the bus announces them
+  std::unique_ptr<observe::Sniffer> sniffer;       ///< registered on the bus only while someone listens
+  std::unique_ptr<observe::SniffFile> sniff_file;  ///< --sniff
+  std::unique_ptr<observe::TraceRecorder> trace;   ///< --trace
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
 };
 
@@ -85,6 +90,7 @@ class Daemon final : public App {
   TimeUs sync_now_us(std::size_t index) override { return buses_.at(index)->driver->sync(); }
   void bus_changed(std::size_t index) override { buses_.at(index)->driver->reschedule(); }
   const DriverStats& driver_stats(std::size_t index) const override { return buses_.at(index)->driver->stats(); }
+  observe::Sniffer& sniffer(std::size_t index) override { return *buses_.at(index)->sniffer; }
   void set_ready_field(const std::string& key, const std::string& value) override { ready_extra_[key] = value; }
   void on_shutdown(std::function<void()> fn) override { shutdown_hooks_.push_back(std::move(fn)); }
   std::shared_ptr<spdlog::logger> logger(const std::string& name) override { return subsystem_logger(name); }
@@ -169,6 +175,7 @@ class Daemon final : public App {
     rt->driver = std::make_unique<BusDriver>(io_, *rt->bus, start_, subsystem_logger("physics"));
     BusRuntime* raw = rt.get();
     rt->driver->set_after_advance([raw](TimeUs) { raw->event_log->flush(); });
+    attach_observers(*rt);
 
     if (!bo.pty.empty()) {
       try {
@@ -203,6 +210,47 @@ class Daemon final : public App {
                   bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
                   options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
     buses_.push_back(std::move(rt));
+  }
+
+  /// The sniffer of the bus, its --sniff file and its --trace, each file opened once (buses may share one).
+  void attach_observers(BusRuntime& rt) {
+    const BusOptions& bo = rt.options;
+    const BusDriver* driver = rt.driver.get();
+    rt.sniffer = std::make_unique<observe::Sniffer>(*rt.bus, [driver](TimeUs t_us) {
+      // Wall clock of a virtual time: now, minus how long ago that virtual time was.
+      const auto wall = std::chrono::duration_cast<std::chrono::microseconds>(
+                            std::chrono::system_clock::now().time_since_epoch()).count();
+      return static_cast<std::int64_t>(wall) - (driver->clock_now_us() - t_us);
+    });
+    if (!bo.sniff.empty()) {
+      auto writer = output(bo, "sniff", bo.sniff);
+      rt.sniff_file = std::make_unique<observe::SniffFile>(
+          *rt.sniffer, writer, options_.sniff_format == "text" ? observe::SniffFormat::Text : observe::SniffFormat::Json);
+    }
+    if (!bo.trace.empty()) rt.trace = std::make_unique<observe::TraceRecorder>(*rt.bus, output(bo, "trace", bo.trace), bo.trace_rate_hz);
+  }
+
+  /// The writer of `path` for option `key` of bus `bo`, opened on first use. A
+  /// file that cannot be created, or one path given to both --sniff and
+  /// --trace, is a StartupError naming the option.
+  std::shared_ptr<observe::AsyncLineWriter> output(const BusOptions& bo, const std::string& key, const std::string& path) {
+    auto it = bo.origin.find(key);
+    const std::string where = it != bo.origin.end() ? it->second.where : "bus " + bo.name + " " + key;
+    auto& slot = outputs_[path];
+    if (slot.writer) {
+      if (slot.key != key && path != "-")
+        throw StartupError(where + " = " + path + ": also the " + slot.key + " file (give each its own)");
+      return slot.writer;
+    }
+    try {
+      slot.writer = observe::AsyncLineWriter::open(path);
+    } catch (const std::exception& e) {
+      outputs_.erase(path);
+      throw StartupError(where + " = " + e.what());
+    }
+    slot.key = key;
+    if (key == "trace") slot.writer->push(observe::trace_csv_header());
+    return slot.writer;
   }
 
   std::unique_ptr<physics::Plant> make_plant(const BusOptions& bo) {
@@ -329,6 +377,17 @@ class Daemon final : public App {
                    b->options.name, late.count(), late.percentile_us(0.5), late.percentile_us(0.99), late.max_us(),
                    st.resyncs);
     }
+    for (auto& b : buses_) {
+      b->trace.reset();
+      b->sniff_file.reset();
+    }
+    for (auto& [path, out] : outputs_) {
+      out.writer->flush();
+      if (!out.writer->error().empty()) log_->error("{}: {}", out.key, out.writer->error());
+      if (out.writer->dropped() > 0)
+        log_->warn("{} {}: {} {} dropped (the writer could not keep up)", out.key, path, out.writer->dropped(),
+                   out.key == "trace" ? "sample(s)" : "line(s)");
+    }
     // EEPROM images still on their way to disk are written now (each atomically).
     for (auto& b : buses_) {
       if (std::size_t left = b->writer->flush(); left > 0)
@@ -344,6 +403,11 @@ class Daemon final : public App {
   io::asio::signal_set signals_;
   std::shared_ptr<spdlog::logger> log_;
   Clock::time_point start_;
+  struct Output {
+    std::string key;  ///< "sniff" or "trace"
+    std::shared_ptr<observe::AsyncLineWriter> writer;
+  };
+  std::map<std::string, Output> outputs_;  ///< by path: --sniff/--trace files (declared first: outlive the buses)
   std::vector<std::unique_ptr<BusRuntime>> buses_;
   std::map<std::string, std::string> ready_extra_;
   std::vector<std::function<void()>> shutdown_hooks_;

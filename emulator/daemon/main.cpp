@@ -1,12 +1,14 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
 // prints the command table for --list-commands, hands `lss-emu ctl ...` to the
-// control client, and otherwise runs the daemon until SIGINT/SIGTERM.
+// control client and `lss-emu sniff FILE` to the sniffer's printer, and
+// otherwise runs the daemon until SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
 
 #include "emulator/daemon/daemon.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/options.hpp"
+#include "emulator/observe/sniff_cli.hpp"
 #include "protocol/command.hpp"
 #include "protocol/markdown.hpp"
 
@@ -23,6 +25,7 @@ int main(int argc, char** argv) {
     return 2;
 #endif
   }
+  if (argc > 1 && std::strcmp(argv[1], "sniff") == 0) return lss::observe::run_sniff_cli(argc, argv, std::cout, std::cerr);
   auto cl = lss::daemon::parse_command_line(argc, argv);
   if (cl.exit_code) return *cl.exit_code;
   if (cl.options.list_commands) {

@@ -217,6 +217,13 @@ std::string as_address(const Input& in) {
   return v;
 }
 
+// A file to write ("-": stderr): not empty; whether it can be created is checked when the daemon opens it.
+std::string as_output_path(const Input& in) {
+  std::string v = as_string(in);
+  if (v.empty()) in.fail("expected a file name, or - for stderr");
+  return v;
+}
+
 // --- the structured values of a file: a horn load, a [[servo]] entry ---------------------------
 
 struct LoadField {
@@ -375,6 +382,22 @@ const OptionDef kOptions[] = {
      .top = [](const Input& in, Options& o) { o.seed = as_uint64(in); }},
     {.key = "scenario", .type_name = "FILE", .help = "TOML timeline of faults and environment changes",
      .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); }},
+    {.key = "sniff", .type_name = "FILE", .help = "write every frame and bus event as JSON lines to FILE ('-': stderr)",
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.sniff = as_output_path(in); }},
+    {.key = "sniff_format", .type_name = "json|text", .help = "json, or text: aligned human-readable lines",
+     .default_of = [](const Options& d) { return d.sniff_format; },
+     .top = [](const Input& in, Options& o) {
+       o.sniff_format = as_choice(in, std::array<std::string_view, 2>{"json", "text"});
+     }},
+    {.key = "trace", .type_name = "FILE.csv", .help = "write one CSV row per servo per sample to FILE ('-': stderr)",
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.trace = as_output_path(in); }},
+    {.key = "trace_rate", .type_name = "HZ", .help = "trace samples per second of virtual time (0 < HZ <= 1000)",
+     .default_of = [](const Options& d) { return node_text(toml::value<double>(d.buses[0].trace_rate_hz)); },
+     .bus = [](const Input& in, BusOptions& b) {
+       const double v = as_number(in);
+       if (!(v > 0.0 && v <= 1000.0)) in.fail("expected samples per second above 0, at most 1000 (the physics rate)");
+       b.trace_rate_hz = v;
+     }},
     {.key = "allow_remote", .help = "permit non-loopback listen addresses",
      .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); }},
     {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
@@ -503,7 +526,7 @@ void load_table(const toml::table& root, const std::string& file, Options& opts)
 
 }  // namespace
 
-std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::spec_of(protocol::Cmd::CId).max); }
+std::uint8_t max_bus_id() { return static_cast<std::uint8_t>(protocol::find_command("CID")->max); }
 
 std::vector<std::uint8_t> parse_id_list(std::string_view text, std::string_view key) {
   const int max_id = max_bus_id();

@@ -69,6 +69,9 @@ struct BusOptions {
   std::int32_t supply_mv = 11100;         ///< supply before sag, mV (3S LiPo nominal, as bus::Environment)
   std::int32_t ambient_dc = 250;          ///< ambient temperature, 0.1 °C
   LoadOptions load;                       ///< default horn load of its servos
+  std::string sniff;                      ///< sniffer output ("-": stderr); empty: none
+  std::string trace;                      ///< state trace CSV ("-": stderr); empty: none
+  double trace_rate_hz = 100.0;           ///< trace samples per second of virtual time
   std::vector<ServoOptions> servos;       ///< one per ID, in ID order (filled by finalize)
   Origins origin;                         ///< where its keys were set (messages of finalize)
 };
@@ -82,6 +85,7 @@ struct Options {
   std::uint64_t seed = bus::kDefaultSeed; ///< seed of every random choice
   bool allow_remote = false;              ///< permit non-loopback listen addresses
   std::string log_level = "info";
+  std::string sniff_format = "json";      ///< "json" or "text" (every bus's sniff file)
   bool list_commands = false;
   bus::Timing timing = bus::Timing::Real;
   double boot_delay_s = 1.25;

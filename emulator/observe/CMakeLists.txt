@@ -5,6 +5,7 @@
 add_library(lss_observe STATIC
   line_writer.cpp
   metrics.cpp
+  sniff_cli.cpp
   sniff_record.cpp
   sniffer.cpp
   trace.cpp

@@ -23,6 +23,11 @@ int AsyncLineWriter::open_output(const std::string& path) {
   return fd;
 }
 
+std::shared_ptr<AsyncLineWriter> AsyncLineWriter::open(const std::string& path, std::size_t max_queued_bytes) {
+  const int fd = open_output(path);
+  return std::make_shared<AsyncLineWriter>(fd, path != "-", path == "-" ? "stderr" : path, max_queued_bytes);
+}
+
 AsyncLineWriter::~AsyncLineWriter() {
   {
     std::lock_guard lock(mutex_);

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -26,6 +27,9 @@ class AsyncLineWriter {
   /// Opens (creates or truncates) `path` for writing; "-" is stderr. Throws
   /// std::runtime_error "<path>: <reason>" when it cannot.
   static int open_output(const std::string& path);
+  /// A writer of `path` ("-": stderr, not closed); throws as open_output.
+  static std::shared_ptr<AsyncLineWriter> open(const std::string& path,
+                                               std::size_t max_queued_bytes = kDefaultMaxQueuedBytes);
   /// Writes what is queued, stops the thread, closes the fd if owned.
   ~AsyncLineWriter();
   AsyncLineWriter(const AsyncLineWriter&) = delete;

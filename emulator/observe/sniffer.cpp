@@ -138,10 +138,8 @@ void Sniffer::on_fault(const bus::FaultEvent& e) {
 
 // ---------------------------------------------------------------- SniffFile
 
-SniffFile::SniffFile(Sniffer& sniffer, const std::string& path, SniffFormat format, std::size_t max_queued_bytes)
-    : sniffer_(sniffer),
-      format_(format),
-      writer_(AsyncLineWriter::open_output(path), path != "-", path == "-" ? "stderr" : path, max_queued_bytes) {
+SniffFile::SniffFile(Sniffer& sniffer, std::shared_ptr<AsyncLineWriter> writer, SniffFormat format)
+    : sniffer_(sniffer), format_(format), writer_(std::move(writer)) {
   handle_ = sniffer_.subscribe([this](const SniffRecord& r) { write(r); });
 }
 
@@ -150,15 +148,15 @@ SniffFile::~SniffFile() { sniffer_.unsubscribe(handle_); }
 void SniffFile::write(const SniffRecord& r) {
   const auto line = [&](const SniffRecord& x) { return format_ == SniffFormat::Json ? to_json_line(x) : to_text_line(x); };
   // Lost lines, not counting the "dropped" notes that were lost themselves.
-  const std::uint64_t lost = writer_.dropped() - lost_notes_;
+  const std::uint64_t lost = writer_->dropped() - lost_notes_;
   if (lost != reported_dropped_) {
     SniffRecord d = r;
     d.kind = SniffKind::Dropped;
     d.bytes = lost - reported_dropped_;
-    if (writer_.push(line(d))) reported_dropped_ = lost;
+    if (writer_->push(line(d))) reported_dropped_ = lost;
     else ++lost_notes_;
   }
-  writer_.push(line(r));
+  writer_->push(line(r));
 }
 
 }  // namespace lss::observe

@@ -69,29 +69,29 @@ class Sniffer final : public bus::BusObserver {
 enum class SniffFormat : std::uint8_t { Json, Text };
 
 /// A sniffer subscriber that writes lines to a file (or stderr) through an
-/// AsyncLineWriter. Lines lost to a full queue are counted and announced by a
-/// "dropped" line as soon as the writer has room again.
+/// AsyncLineWriter (several buses may share one). Lines lost to a full queue
+/// are counted and announced by a "dropped" line as soon as the writer has
+/// room again.
 class SniffFile {
  public:
-  /// Opens `path` ("-": stderr) and subscribes. Throws std::runtime_error "<path>: <reason>".
-  SniffFile(Sniffer& sniffer, const std::string& path, SniffFormat format,
-            std::size_t max_queued_bytes = AsyncLineWriter::kDefaultMaxQueuedBytes);
+  /// Subscribes to `sniffer`; writes through `writer`.
+  SniffFile(Sniffer& sniffer, std::shared_ptr<AsyncLineWriter> writer, SniffFormat format);
   ~SniffFile();
   SniffFile(const SniffFile&) = delete;
   SniffFile& operator=(const SniffFile&) = delete;
 
   /// Blocks until every line so far is written.
-  void flush() { writer_.flush(); }
-  /// Lines lost to a full queue (the "dropped" notes included).
-  std::uint64_t dropped() const { return writer_.dropped(); }
-  std::string error() const { return writer_.error(); }
+  void flush() { writer_->flush(); }
+  /// Lines lost to a full queue (the "dropped" notes included; all users of the writer).
+  std::uint64_t dropped() const { return writer_->dropped(); }
+  std::string error() const { return writer_->error(); }
 
  private:
   void write(const SniffRecord& r);
 
   Sniffer& sniffer_;
   SniffFormat format_;
-  AsyncLineWriter writer_;
+  std::shared_ptr<AsyncLineWriter> writer_;
   std::uint64_t handle_ = 0;
   std::uint64_t reported_dropped_ = 0;
   std::uint64_t lost_notes_ = 0;

@@ -103,13 +103,12 @@ TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us) {
   return r;
 }
 
-TraceRecorder::TraceRecorder(bus::Bus& bus, const std::string& path, double rate_hz)
+TraceRecorder::TraceRecorder(bus::Bus& bus, std::shared_ptr<AsyncLineWriter> writer, double rate_hz)
     : bus_(bus),
-      writer_(AsyncLineWriter::open_output(path), path != "-", path == "-" ? "stderr" : path),
+      writer_(std::move(writer)),
       period_us_(rate_hz > 0 ? std::max<TimeUs>(1, std::llround(1e6 / rate_hz)) : 0),
       next_us_(bus.now_us()) {
   if (!(rate_hz > 0)) throw std::invalid_argument("trace rate must be positive");
-  writer_.push(trace_csv_header());
   bus_.add_observer(this);
 }
 
@@ -127,7 +126,7 @@ void TraceRecorder::on_physics(const bus::PhysicsEvent& e) {
     append_row(block_, sample_servo(bus_, slot, e.at_us));
   }
   ++samples_;
-  writer_.push(block_);
+  writer_->push(block_);
 }
 
 }  // namespace lss::observe

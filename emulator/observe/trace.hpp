@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -48,9 +49,9 @@ TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us);
 /// reaches it: rates above the physics rate sample every period).
 class TraceRecorder final : public bus::BusObserver {
  public:
-  /// Opens `path` ("-": stderr) and writes the header. Throws std::runtime_error
-  /// "<path>: <reason>" when it cannot, std::invalid_argument for rate_hz ≤ 0.
-  TraceRecorder(bus::Bus& bus, const std::string& path, double rate_hz);
+  /// Writes through `writer` (several buses may share one; the header is the
+  /// opener's job: trace_csv_header()). Throws std::invalid_argument for rate_hz ≤ 0.
+  TraceRecorder(bus::Bus& bus, std::shared_ptr<AsyncLineWriter> writer, double rate_hz);
   ~TraceRecorder() override;
   TraceRecorder(const TraceRecorder&) = delete;
   TraceRecorder& operator=(const TraceRecorder&) = delete;
@@ -58,15 +59,15 @@ class TraceRecorder final : public bus::BusObserver {
   bus::EventMask events() const override { return bus::kPhysicsEvents; }
   void on_physics(const bus::PhysicsEvent& e) override;
 
-  void flush() { writer_.flush(); }
-  /// Samples (all servos' rows of one time) lost to a full queue.
-  std::uint64_t dropped() const { return writer_.dropped(); }
-  std::string error() const { return writer_.error(); }
+  void flush() { writer_->flush(); }
+  /// Samples (all servos' rows of one time) lost to a full queue (all users of the writer).
+  std::uint64_t dropped() const { return writer_->dropped(); }
+  std::string error() const { return writer_->error(); }
   std::uint64_t samples() const { return samples_; }
 
  private:
   bus::Bus& bus_;
-  AsyncLineWriter writer_;
+  std::shared_ptr<AsyncLineWriter> writer_;
   TimeUs period_us_;
   TimeUs next_us_;
   std::uint64_t samples_ = 0;

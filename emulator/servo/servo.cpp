@@ -41,6 +41,7 @@ void Servo::Impl::start_session(TimeUs now_us) {
     if (auto it = eeprom.find(key_of(param::kFirstPosition)); it != eeprom.end())
       move_to(now_us, from_user_ddeg(it->second), MoveOptions{});
   }
+  if (event_hook) event_hook({ServoEvent::Kind::BootEnded, now_us, 0});
 }
 
 void Servo::Impl::on_frame(const Frame& f, TimeUs now_us, const ReplyFn& reply) {
@@ -162,7 +163,7 @@ void Servo::set_alias_id(std::optional<std::uint8_t> alias) { impl_->alias = ali
 void Servo::set_encoder_offset_ddeg(std::int32_t offset_ddeg) { impl_->encoder_offset_ddeg = offset_ddeg; }
 
 ServoSnapshot Servo::snapshot() const { return impl_->snapshot(); }
-std::int32_t Servo::safe_mode_reason() const { return static_cast<std::int32_t>(impl_->safe); }
+void Servo::set_event_hook(ServoEventFn fn) { impl_->event_hook = std::move(fn); }
 
 void Servo::set_stored_rc_mode(std::int32_t rc_mode) {
   impl_->write_eeprom(param::kRcMode, (rc_mode == 1 || rc_mode == 2) ? rc_mode : 0);

@@ -62,6 +62,18 @@ struct ServoSnapshot {
   std::map<std::string, std::int32_t> eeprom;   ///< stored configuration values
 };
 
+/// What the firmware announces as it happens (Servo::set_event_hook).
+struct ServoEvent {
+  enum class Kind : std::uint8_t {
+    BootEnded,        ///< the boot silence ended: listening (or in RC mode)
+    SafeModeEntered,  ///< a protection limit tripped
+  };
+  Kind kind = Kind::BootEnded;
+  TimeUs at_us = 0;
+  std::int32_t safe_reason = 0;  ///< SafeModeEntered: what Q1 answers from now on
+};
+using ServoEventFn = std::function<void(const ServoEvent& event)>;
+
 /// Called for every reply the firmware wants to send: the text and the earliest
 /// virtual time its first byte may start on the wire.
 using ReplyFn = std::function<void(const protocol::Reply& reply, TimeUs ready_us)>;
@@ -101,8 +113,9 @@ class Servo {
   void set_alias_id(std::optional<std::uint8_t> alias);
   void set_encoder_offset_ddeg(std::int32_t offset_ddeg);
 
-  /// What Q1 answers now (0 none, 1 current, 2 voltage, 3 temperature); cheap.
-  std::int32_t safe_mode_reason() const;
+  /// Installs the hook that hears boots end and safe-mode entries as they
+  /// happen (the bus does, while an observer wants them); empty: none.
+  void set_event_hook(ServoEventFn fn);
 
   /// State for the control API, as of the last frame/tick/control call (queries
   /// are answered from the same state).

@@ -65,6 +65,7 @@ struct Servo::Impl {
   PowerState state = PowerState::Off;
   TimeUs boot_end_us = kNever;
   TimeUs last_now_us = 0;
+  ServoEventFn event_hook;  ///< Servo::set_event_hook; empty: nobody listens
   EepromImage eeprom;
   Session session;
   Pending pending = Pending::None;

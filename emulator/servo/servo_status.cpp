@@ -15,6 +15,7 @@ void Servo::Impl::enter_safe_mode(SafeReason r) {
   safe = r;
   go_limp();
   target_deg.reset();
+  if (event_hook) event_hook({ServoEvent::Kind::SafeModeEntered, last_now_us, static_cast<std::int32_t>(r)});
 }
 
 ProfilePhase Servo::Impl::phase(TimeUs now_us) const {

@@ -37,7 +37,9 @@ TEST(TraceRecorder, OneRowPerServoPerSampleAtTheRate) {
   servo::MemoryEepromStore store;
   bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(2), store, 0);
   {
-    TraceRecorder trace(b, path, 100.0);
+    auto writer = AsyncLineWriter::open(path);
+    writer->push(trace_csv_header());
+    TraceRecorder trace(b, writer, 100.0);
     const std::string move = "#2D900\r";
     b.host_write(std::span(reinterpret_cast<const std::uint8_t*>(move.data()), move.size()), 1'300'000, 115200);
     b.advance_to(1'999'999);
@@ -68,5 +70,5 @@ TEST(TraceRecorder, ARateThatIsNotPositiveIsRefused) {
   cfg.servos = {{1, "LSS-ST1", 0}};
   servo::MemoryEepromStore store;
   bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(1), store, 0);
-  EXPECT_THROW(TraceRecorder(b, "/dev/null", 0.0), std::invalid_argument);
+  EXPECT_THROW(TraceRecorder(b, AsyncLineWriter::open("/dev/null"), 0.0), std::invalid_argument);
 }
