@@ -17,6 +17,6 @@ target_link_libraries(lss_control
   PRIVATE PkgConfig::TOMLPP CLI11::CLI11)
 
 if(TARGET lss_bus)
-  target_sources(lss_control PRIVATE bus_target.cpp attach.cpp)
-  target_link_libraries(lss_control PUBLIC lss_bus)
+  target_sources(lss_control PRIVATE bus_target.cpp attach.cpp observe_routes.cpp)
+  target_link_libraries(lss_control PUBLIC lss_bus lss_observe)
 endif()

@@ -11,6 +11,7 @@
 #include "emulator/control/actions.hpp"
 #include "emulator/control/api.hpp"
 #include "emulator/control/bus_target.hpp"
+#include "emulator/control/observe_routes.hpp"
 #include "emulator/control/scenario.hpp"
 #include "emulator/control/server.hpp"
 #include "emulator/io/host_port.hpp"
@@ -43,6 +44,7 @@ struct Attached {
   std::vector<ControlTarget*> target_ptrs;
   std::unique_ptr<Api> api;
   std::unique_ptr<ControlServer> server;
+  std::unique_ptr<ObserveRoutes> observe_routes;  ///< GET /metrics, GET /v1/sniff
   std::unique_ptr<Scenario> scenario;
   std::unique_ptr<ScenarioTimer> timer;
   std::vector<std::unique_ptr<ExpiryLog>> expiry_logs;  ///< per bus
@@ -91,6 +93,7 @@ void attach(daemon::App& app) {
     so.allow_remote = opts.allow_remote;
     c->api = std::make_unique<Api>(c->target_ptrs);
     c->server = std::make_unique<ControlServer>(app.io(), *c->api, so);
+    c->observe_routes = std::make_unique<ObserveRoutes>(app, *c->server);
     c->server->start();
     app.set_ready_field("control", c->server->url());
     control_logger()->info("control API listening on {}", c->server->url());
@@ -101,6 +104,7 @@ void attach(daemon::App& app) {
 
   app.on_shutdown([c] {
     c->expiry_logs.clear();
+    if (c->observe_routes) c->observe_routes->stop();
     if (c->timer) c->timer->stop();
     if (c->server) c->server->stop();
   });

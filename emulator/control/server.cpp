@@ -33,6 +33,18 @@ struct ControlServer::Impl : std::enable_shared_from_this<ControlServer::Impl> {
   tcp::acceptor acceptor;
   bool stopped = false;
   std::list<std::weak_ptr<Session>> sessions;
+  struct Route {
+    std::string method, path;
+    RouteHandler handler;
+  };
+  std::vector<Route> routes;
+
+  const RouteHandler* route(std::string_view method, std::string_view target) const {
+    const std::string_view path = target.substr(0, target.find('?'));
+    for (const auto& r : routes)
+      if (r.method == method && r.path == path) return &r.handler;
+    return nullptr;
+  }
 
   void accept();
   void prune() {
@@ -89,6 +101,14 @@ class Session : public std::enable_shared_from_this<Session> {
       respond(401, Json{{"error", "this control API needs a token: Authorization: Bearer <token>"}}, {}, req.version(),
               req.keep_alive(), true);
       return;
+    }
+    const std::string_view target(req.target().data(), req.target().size());
+    const std::string_view method(req.method_string().data(), req.method_string().size());
+    if (const RouteHandler* route = server_->route(method, target)) {
+      const unsigned version = req.version();
+      stream_.expires_never();
+      (*route)(stream_.release_socket(), target, version);
+      return;  // the connection is the route's now; this session ends
     }
     ApiResponse r = server_->api.handle(std::string_view(req.method_string().data(), req.method_string().size()),
                                         std::string_view(req.target().data(), req.target().size()), req.body());
@@ -164,6 +184,10 @@ ControlServer::ControlServer(asio::io_context& io, Api& api, ServerOptions optio
 }
 
 ControlServer::~ControlServer() { stop(); }
+
+void ControlServer::add_route(std::string method, std::string path, RouteHandler handler) {
+  impl_->routes.push_back({std::move(method), std::move(path), std::move(handler)});
+}
 
 void ControlServer::start() { impl_->accept(); }
 

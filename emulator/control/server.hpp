@@ -6,6 +6,8 @@
 #include <utility>  // before Asio: Boost 1.74 Asio in C++20 needs std::exchange declared
 
 #include <cstdint>
+#include <functional>
+#include <string_view>
 #include <memory>
 #include <string>
 
@@ -28,6 +30,12 @@ struct ServerOptions {
 
 class Session;
 
+/// A route served outside Api::handle (plain text, streams). Once the request
+/// is read and authorised the server hands the connection over: the handler
+/// owns the socket from then on and writes the whole response itself.
+using RouteHandler =
+    std::function<void(boost::asio::ip::tcp::socket socket, std::string_view target, unsigned http_version)>;
+
 /// The HTTP server of one daemon (serves every bus of its Api).
 class ControlServer {
  public:
@@ -39,6 +47,8 @@ class ControlServer {
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
 
+  /// Serves `method` `path` (the query string is the handler's) with `handler`; call before start().
+  void add_route(std::string method, std::string path, RouteHandler handler);
   /// Starts accepting connections on the io_context.
   void start();
   /// Stops accepting and closes every open connection.

@@ -21,11 +21,24 @@ class LatenessHistogram {
     const TimeUs l = std::max<TimeUs>(late_us, 0);
     buckets_[bucket_of(l)] += count;
     count_ += count;
+    sum_us_ += static_cast<double>(l) * static_cast<double>(count);
     max_us_ = std::max(max_us_, l);
   }
 
   std::uint64_t count() const { return count_; }
   TimeUs max_us() const { return max_us_; }
+  /// Sum of every event's lateness (negative ones counted as 0).
+  double sum_us() const { return sum_us_; }
+
+  /// Events less than `bound_us` late; exact when the bound is a bucket edge
+  /// (any value up to 1 ms, whole milliseconds up to 1 s), else rounded down to one.
+  std::uint64_t count_below_us(TimeUs bound_us) const {
+    if (bound_us <= 0) return 0;
+    const std::size_t end = bound_us >= kCoarseLimit ? kBuckets - 1 : bucket_of(bound_us);
+    std::uint64_t n = 0;
+    for (std::size_t b = 0; b < end; ++b) n += buckets_[b];
+    return n;
+  }
 
   /// The q-quantile (0 ≤ q ≤ 1): the smallest bucket edge at or below which
   /// at least q of the events lie; 0 when empty.
@@ -60,6 +73,7 @@ class LatenessHistogram {
 
   std::array<std::uint64_t, kBuckets> buckets_{};
   std::uint64_t count_ = 0;
+  double sum_us_ = 0.0;
   TimeUs max_us_ = 0;
 };
 

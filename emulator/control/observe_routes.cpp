@@ -1,0 +1,231 @@
+// GET /metrics and GET /v1/sniff: routes the server hands whole connections
+// to. Everything runs on the daemon's one io thread (the bus's too), so a
+// sniffer line goes from the bus to a listener's buffer without locking; each
+// listener has one write in flight and a bounded backlog.
+#include "emulator/control/observe_routes.hpp"
+
+#include <list>
+#include <string>
+#include <vector>
+
+#include <boost/asio/write.hpp>
+
+#include "emulator/control/actions.hpp"
+#include "emulator/daemon/app.hpp"
+#include "emulator/observe/metrics.hpp"
+#include "emulator/observe/sniff_record.hpp"
+
+namespace lss::control {
+
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
+
+namespace {
+
+/// Writes a whole response and closes the connection.
+void answer_and_close(tcp::socket socket, std::string response) {
+  auto sock = std::make_shared<tcp::socket>(std::move(socket));
+  auto text = std::make_shared<std::string>(std::move(response));
+  asio::async_write(*sock, asio::buffer(*text), [sock, text](const boost::system::error_code&, std::size_t) {
+    boost::system::error_code ignored;
+    sock->shutdown(tcp::socket::shutdown_both, ignored);
+    sock->close(ignored);
+  });
+}
+
+std::string http_response(unsigned status, std::string_view reason, std::string_view content_type,
+                          const std::string& body) {
+  return "HTTP/1.1 " + std::to_string(status) + " " + std::string(reason) + "\r\nServer: lss-emu\r\nContent-Type: " +
+         std::string(content_type) + "\r\nContent-Length: " + std::to_string(body.size()) +
+         "\r\nConnection: close\r\n\r\n" + body;
+}
+
+/// The value of `key` in the query string of `target` ("/v1/sniff?bus=bus1"), or empty.
+std::string query_value(std::string_view target, std::string_view key) {
+  const auto q = target.find('?');
+  if (q == std::string_view::npos) return {};
+  std::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const auto amp = rest.find('&');
+    const std::string_view pair = rest.substr(0, amp);
+    if (pair.substr(0, key.size()) == key && pair.size() > key.size() && pair[key.size()] == '=')
+      return std::string(pair.substr(key.size() + 1));
+    if (amp == std::string_view::npos) break;
+    rest.remove_prefix(amp + 1);
+  }
+  return {};
+}
+
+}  // namespace
+
+/// One GET /v1/sniff connection.
+class SniffListener : public std::enable_shared_from_this<SniffListener> {
+ public:
+  SniffListener(tcp::socket socket, bool chunked, std::size_t max_pending, std::weak_ptr<ObserveRoutes::Impl> owner)
+      : socket_(std::move(socket)), chunked_(chunked), max_pending_(max_pending), owner_(std::move(owner)) {}
+
+  void start(std::vector<observe::Sniffer*> sniffers);
+  /// A sniffer line: queued, or the listener is dropped when too far behind.
+  void push(const observe::SniffRecord& r);
+  void drop(const char* why);
+
+ private:
+  void kick();
+  void watch();
+
+  tcp::socket socket_;
+  const bool chunked_;
+  const std::size_t max_pending_;
+  std::weak_ptr<ObserveRoutes::Impl> owner_;
+  std::vector<std::pair<observe::Sniffer*, std::uint64_t>> subscriptions_;
+  std::string pending_, writing_;
+  bool in_flight_ = false;
+  bool closed_ = false;
+  char read_buf_[256];
+};
+
+struct ObserveRoutes::Impl : std::enable_shared_from_this<ObserveRoutes::Impl> {
+  daemon::App& app;
+  SniffStreamLimits limits;
+  std::list<std::shared_ptr<SniffListener>> listeners;
+
+  Impl(daemon::App& a, SniffStreamLimits l) : app(a), limits(l) {}
+
+  std::string metrics() {
+    std::vector<observe::RealTimeFigures> rts(app.bus_count());
+    std::vector<observe::MetricsSource> sources;
+    for (std::size_t i = 0; i < app.bus_count(); ++i) {
+      app.sync_now_us(i);  // the counters and gauges of now
+      const daemon::DriverStats& st = app.driver_stats(i);
+      observe::RealTimeFigures& rt = rts[i];
+      rt.wakeups = st.wakeups;
+      rt.resyncs = st.resyncs;
+      rt.lost_us = st.lost_us;
+      rt.max_lag_us = st.max_lag_us;
+      for (TimeUs le : observe::lateness_bucket_bounds_us())
+        rt.late_buckets.emplace_back(le, st.reply_byte_late.count_below_us(le));
+      rt.late_count = st.reply_byte_late.count();
+      rt.late_sum_us = st.reply_byte_late.sum_us();
+      sources.push_back({&app.bus(i), &rt});
+    }
+    return observe::format_metrics(sources);
+  }
+
+  void sniff(tcp::socket socket, std::string_view target, unsigned version) {
+    const std::string wanted = query_value(target, "bus");
+    std::vector<observe::Sniffer*> sniffers;
+    for (std::size_t i = 0; i < app.bus_count(); ++i)
+      if (wanted.empty() || app.bus_options(i).name == wanted) sniffers.push_back(&app.sniffer(i));
+    if (sniffers.empty()) {
+      answer_and_close(std::move(socket), http_response(404, "Not Found", "application/json",
+                                                        dump(Json{{"error", "no bus named " + wanted}}) + "\n"));
+      return;
+    }
+    if (listeners.size() >= limits.max_listeners) {
+      answer_and_close(std::move(socket),
+                       http_response(503, "Service Unavailable", "application/json",
+                                     dump(Json{{"error", std::to_string(listeners.size()) + " sniffer streams open"}}) +
+                                         "\n"));
+      return;
+    }
+    auto l = std::make_shared<SniffListener>(std::move(socket), version >= 11, limits.max_pending_bytes,
+                                             weak_from_this());
+    listeners.push_back(l);
+    l->start(std::move(sniffers));
+  }
+
+  void forget(const SniffListener* l) {
+    listeners.remove_if([&](const std::shared_ptr<SniffListener>& x) { return x.get() == l; });
+  }
+};
+
+void SniffListener::start(std::vector<observe::Sniffer*> sniffers) {
+  pending_ = std::string("HTTP/1.1 200 OK\r\nServer: lss-emu\r\nContent-Type: application/x-ndjson\r\n") +
+             "Cache-Control: no-store\r\n" + (chunked_ ? "Transfer-Encoding: chunked\r\n" : "Connection: close\r\n") +
+             "\r\n";
+  for (observe::Sniffer* s : sniffers) {
+    auto self = shared_from_this();
+    subscriptions_.emplace_back(s, s->subscribe([self](const observe::SniffRecord& r) { self->push(r); }));
+  }
+  kick();
+  watch();
+}
+
+void SniffListener::push(const observe::SniffRecord& r) {
+  if (closed_) return;
+  std::string line = observe::to_json_line(r);
+  line += '\n';
+  if (chunked_) {
+    char size[16];
+    std::snprintf(size, sizeof size, "%zx\r\n", line.size());
+    pending_ += size;
+    pending_ += line;
+    pending_ += "\r\n";
+  } else {
+    pending_ += line;
+  }
+  if (pending_.size() > max_pending_) {
+    drop("it read too slowly");
+    return;
+  }
+  kick();
+}
+
+void SniffListener::kick() {
+  if (in_flight_ || closed_ || pending_.empty()) return;
+  writing_.swap(pending_);
+  pending_.clear();
+  in_flight_ = true;
+  asio::async_write(socket_, asio::buffer(writing_),
+                    [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
+                      self->in_flight_ = false;
+                      self->writing_.clear();
+                      if (ec) {
+                        self->drop("it went away");
+                        return;
+                      }
+                      self->kick();
+                    });
+}
+
+void SniffListener::watch() {
+  // A listener sends nothing after its request: a read that ends means it left.
+  socket_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](const boost::system::error_code& ec,
+                                                                               std::size_t) {
+    if (ec) self->drop("it went away");
+    else self->watch();
+  });
+}
+
+void SniffListener::drop(const char* why) {
+  if (closed_) return;
+  closed_ = true;
+  for (auto& [sniffer, handle] : subscriptions_) sniffer->unsubscribe(handle);
+  subscriptions_.clear();
+  boost::system::error_code ignored;
+  socket_.shutdown(tcp::socket::shutdown_both, ignored);
+  socket_.close(ignored);
+  control_logger()->info("sniff stream closed: {}", why);
+  if (auto owner = owner_.lock()) owner->forget(this);  // may release the last reference: nothing after this
+}
+
+ObserveRoutes::ObserveRoutes(daemon::App& app, ControlServer& server, SniffStreamLimits limits)
+    : impl_(std::make_shared<Impl>(app, limits)) {
+  std::weak_ptr<Impl> w = impl_;
+  server.add_route("GET", "/metrics", [w](tcp::socket socket, std::string_view, unsigned) {
+    if (auto impl = w.lock())
+      answer_and_close(std::move(socket), http_response(200, "OK", observe::kPrometheusContentType, impl->metrics()));
+  });
+  server.add_route("GET", "/v1/sniff", [w](tcp::socket socket, std::string_view target, unsigned version) {
+    if (auto impl = w.lock()) impl->sniff(std::move(socket), target, version);
+  });
+}
+
+ObserveRoutes::~ObserveRoutes() { stop(); }
+
+void ObserveRoutes::stop() {
+  auto listeners = impl_->listeners;  // drop() edits the list
+  for (auto& l : listeners) l->drop("the daemon is shutting down");
+}
+
+}  // namespace lss::control
