@@ -10,7 +10,7 @@ packages=(
   libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libtomlplusplus-dev
-  python3 python3-serial
+  python3 python3-serial python3-matplotlib
   python3-pytest python3-setuptools python3-venv python3-pip python3-wheel
   curl
 )

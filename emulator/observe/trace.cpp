@@ -115,6 +115,7 @@ TraceRecorder::TraceRecorder(bus::Bus& bus, std::shared_ptr<AsyncLineWriter> wri
 TraceRecorder::~TraceRecorder() { bus_.remove_observer(this); }
 
 void TraceRecorder::on_physics(const bus::PhysicsEvent& e) {
+  if (samples_ == 0) next_us_ = e.at_us;  // the first period sets the grid
   if (e.at_us < next_us_) return;
   // The next sample is due one period after this one's due time (no drift);
   // after a gap (every servo off: no periods) one period after this sample.

@@ -45,8 +45,8 @@ TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us);
 
 /// Samples a bus at `rate_hz` and writes the CSV through an AsyncLineWriter.
 /// Registers itself on the bus; the first sample is taken at the first physics
-/// period at or after construction, then every 1/rate_hz s (on the period that
-/// reaches it: rates above the physics rate sample every period).
+/// period after construction, then every 1/rate_hz s from it (on the period
+/// that reaches it: rates above the physics rate sample every period).
 class TraceRecorder final : public bus::BusObserver {
  public:
   /// Writes through `writer` (several buses may share one; the header is the

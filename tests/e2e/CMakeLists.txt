@@ -2,7 +2,7 @@
 # pyserial (/usr/bin/python3, Debian's python3-serial). Label "e2e".
 if(TARGET lss-emu)
   set(LSS_E2E_PYTHON /usr/bin/python3)
-  foreach(t ready boot move timing clients options lifecycle pty_churn)
+  foreach(t ready boot move timing clients options lifecycle pty_churn observe)
     add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
     set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120
                          ENVIRONMENT "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONDONTWRITEBYTECODE=1")
