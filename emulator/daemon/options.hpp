@@ -62,6 +62,7 @@ struct BusOptions {
   std::string name = "bus0";              ///< also the state subdirectory
   std::string pty = "/tmp/ttyLSS0";       ///< empty: no pty
   std::string tcp;                        ///< "HOST:PORT"; empty: no TCP endpoint
+  std::string rfc2217;                    ///< RFC 2217 (Telnet COM port) "HOST:PORT"; empty: none
   std::uint32_t baud = 115200;            ///< factory baud of every servo
   std::string model = "LSS-ST1";          ///< default model of its servos
   std::vector<std::uint8_t> ids = {0, 1, 2, 3, 4, 5};
@@ -94,7 +95,7 @@ struct Options {
   Origins origin;                         ///< where its top-level keys were set
 };
 
-/// The highest ID a servo on a bus may have (the CID row's range: 0..250).
+/// The highest ID a servo on a bus may have (the "id" parameter's range, as CID allows: 250).
 std::uint8_t max_bus_id();
 
 /// Parses an ID list such as "0-5,10" (IDs 0..max_bus_id(), no duplicates). Throws ConfigError naming `key`.
