@@ -24,7 +24,9 @@
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include "emulator/bus/limits.hpp"
 #include "emulator/daemon/option_input.hpp"
+#include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/parameters.hpp"
@@ -34,7 +36,8 @@ namespace {
 
 using namespace detail;  // NOLINT: the readers are this file's vocabulary
 
-constexpr std::array<std::string_view, 3> kModels = {"LSS-ST1", "LSS-HS1", "LSS-HT1"};
+// The servo models: the names of the model table (models/servo-models.toml).
+std::vector<std::string> model_names() { return physics::ServoModelTable::builtin().names(); }
 constexpr std::array<std::string_view, 7> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 // The file's key of the [[bus]] tables (structure, not an option).
 constexpr std::string_view kBusArrayKey = "bus";
@@ -55,8 +58,8 @@ std::vector<std::uint8_t> as_ids(const Input& in) {
 
 std::string as_model(const Input& in) {
   std::string v = as_string(in);
-  if (std::find(kModels.begin(), kModels.end(), v) == kModels.end())
-    in.fail("unknown model (known: " + join(kModels) + ")");
+  const auto known = model_names();
+  if (std::find(known.begin(), known.end(), v) == known.end()) in.fail("unknown model (known: " + join(known) + ")");
   return v;
 }
 
@@ -190,7 +193,7 @@ const OptionDef kOptions[] = {
            return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
          });
      }},
-    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(kModels); },
+    {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(model_names()); },
      .default_of = [](const Options& d) { return d.buses[0].model; },
      .bus = [](const Input& in, BusOptions& b) {
        b.model = as_model(in);
@@ -254,11 +257,18 @@ const OptionDef kOptions[] = {
      }},
     {.key = "allow_remote", .help = "permit non-loopback listen addresses",
      .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); }},
+    {.key = "control_token_file", .type_name = "FILE",
+     .help = "the control API requires 'Authorization: Bearer <the file's token>'", .default_text = "none",
+     .top = [](const Input& in, Options& o) { o.control_token_file = as_string(in); }},
+    {.key = "no_auth", .help = "with --allow-remote: run the control API without a token (anyone who reaches it drives the bus)",
+     .top = [](const Input& in, Options& o) { o.no_auth = as_bool(in); }},
     {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
      .default_of = [](const Options& d) { return d.log_level; },
      .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
     {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_commands = true; }},
+    {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
+     .top = [](const Input&, Options& o) { o.list_faults = true; }},
     {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.name = as_string(in);
        if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
@@ -267,10 +277,10 @@ const OptionDef kOptions[] = {
          in.fail("expected 1-64 letters, digits, '_' or '-'");
      }},
     {.key = "supply_mv", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), 0, 20000, "mV"));
+       b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kSupplyMvRange.min, bus::kSupplyMvRange.max, "mV"));
      }},
     {.key = "ambient_dc", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
-       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), -400, 1000, "(0.1 °C)"));
+       b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kAmbientDcRange.min, bus::kAmbientDcRange.max, "(0.1 °C)"));
      }},
     {.key = "load", .place = Place::File,
      .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); }},
@@ -461,6 +471,12 @@ void finalize(Options& opts) {
     auto it = opts.origin.find("control");
     parse_listen_address(opts.control, it != opts.origin.end() ? it->second.where : "control", opts.allow_remote);
   }
+  if (opts.allow_remote && !opts.control.empty() && opts.control_token_file.empty() && !opts.no_auth) {
+    auto it = opts.origin.find("allow_remote");
+    throw ConfigError((it != opts.origin.end() ? it->second.where : std::string("--allow-remote")) +
+                      ": the control API would take orders from the network without a token: give "
+                      "--control-token-file FILE (or --no-auth to run it open)");
+  }
   if (opts.buses.empty()) throw ConfigError("config: no bus defined");
   std::set<std::string> names, ptys, tcps;
   for (std::size_t i = 0; i < opts.buses.size(); ++i) {
@@ -546,7 +562,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
         o.buses.front().origin[std::string(d.key)] = in.origin();
       }
     }
-    if (o.list_commands) return out;
+    if (o.list_commands || o.list_faults) return out;
     finalize(o);
   } catch (const ConfigError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";

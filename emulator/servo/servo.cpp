@@ -36,7 +36,8 @@ void Servo::Impl::start_session(TimeUs now_us) {
   go_limp();
   target_deg.reset();
   const std::int32_t rc = ee(param::kRcMode);
-  state = (rc == 1 || rc == 2) ? PowerState::Rc : PowerState::Serial;
+  rc_mode_in_force = (rc == 1 || rc == 2) ? rc : 0;
+  state = rc_mode_in_force != 0 ? PowerState::Rc : PowerState::Serial;
   if (state == PowerState::Serial) {
     if (auto it = eeprom.find(key_of(param::kFirstPosition)); it != eeprom.end())
       move_to(now_us, from_user_ddeg(it->second), MoveOptions{});
@@ -82,7 +83,7 @@ ServoSnapshot Servo::Impl::snapshot() const {
   s.serial = identity.serial;
   s.powered = state != PowerState::Off;
   s.power_state = state;
-  s.mode = state == PowerState::Rc ? "rc" : "serial";
+  s.rc_mode = state == PowerState::Rc ? rc_mode_in_force : 0;
   s.status = status(last_now_us);
   s.safe_mode_reason = static_cast<std::int32_t>(safe);
   s.position_ddeg = position_ddeg();
