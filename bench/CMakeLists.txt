@@ -2,3 +2,4 @@
 add_subdirectory(protocol)
 add_subdirectory(physics)
 add_subdirectory(daemon)
+add_subdirectory(observe)

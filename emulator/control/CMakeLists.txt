@@ -12,8 +12,9 @@ add_library(lss_control STATIC
   ctl.cpp
   bus_target.cpp
   attach.cpp
+  observe_routes.cpp
 )
 target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control
-  PUBLIC lss_bus lss_faults lss_io nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
+  PUBLIC lss_bus lss_faults lss_io lss_observe nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
   PRIVATE PkgConfig::TOMLPP CLI11::CLI11)

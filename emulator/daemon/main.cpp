@@ -1,8 +1,8 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
 // prints the command table for --list-commands (the fault-kind table for
 // --list-faults), hands `lss-emu ctl ...` to the control client and
-// `lss-emu replay ...` to the replayer, and otherwise runs the daemon until
-// SIGINT/SIGTERM.
+// `lss-emu replay ...` to the replayer, `lss-emu sniff FILE` to the sniffer's
+// printer, and otherwise runs the daemon until SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
 
@@ -12,6 +12,7 @@
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/options.hpp"
 #include "emulator/observe/record_replay.hpp"
+#include "emulator/observe/sniff_cli.hpp"
 #include "protocol/command.hpp"
 #include "protocol/markdown.hpp"
 
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
     return lss::control::run_ctl(argc, argv);
   }
   if (argc > 1 && std::strcmp(argv[1], "replay") == 0) return lss::observe::run_replay_command(argc, argv);
+  if (argc > 1 && std::strcmp(argv[1], "sniff") == 0) return lss::observe::run_sniff_cli(argc, argv, std::cout, std::cerr);
   auto cl = lss::daemon::parse_command_line(argc, argv);
   if (cl.exit_code) return *cl.exit_code;
   if (cl.options.list_commands) {

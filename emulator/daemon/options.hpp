@@ -70,6 +70,9 @@ struct BusOptions {
   std::int32_t supply_mv = 11100;         ///< supply before sag, mV (3S LiPo nominal, as bus::Environment)
   std::int32_t ambient_dc = 250;          ///< ambient temperature, 0.1 °C
   LoadOptions load;                       ///< default horn load of its servos
+  std::string sniff;                      ///< sniffer output ("-": stderr); empty: none
+  std::string trace;                      ///< state trace CSV ("-": stderr); empty: none
+  double trace_rate_hz = 100.0;           ///< trace samples per second of virtual time
   std::vector<ServoOptions> servos;       ///< one per ID, in ID order (filled by finalize)
   Origins origin;                         ///< where its keys were set (messages of finalize)
 };
@@ -86,6 +89,7 @@ struct Options {
   std::string control_token_file;         ///< the control API's bearer token is in this file; empty: no token
   bool no_auth = false;                   ///< allow_remote without a token, explicitly
   std::string log_level = "info";
+  std::string sniff_format = "json";      ///< "json" or "text" (every bus's sniff file)
   bool list_commands = false;
   bool list_faults = false;               ///< --list-faults: print the fault-kind table and exit
   bus::Timing timing = bus::Timing::Real;

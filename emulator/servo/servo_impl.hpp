@@ -67,6 +67,7 @@ struct Servo::Impl {
   std::int32_t rc_mode_in_force = 0;  ///< the CRC value read at the last boot (0 serial, 1 RC position, 2 RC wheel)
   TimeUs boot_end_us = kNever;
   TimeUs last_now_us = 0;
+  ServoEventFn event_hook;  ///< Servo::set_event_hook; empty: nobody listens
   EepromImage eeprom;
   Session session;
   Pending pending = Pending::None;
