@@ -64,6 +64,7 @@ struct Servo::Impl {
   const ModelSpec& spec;
 
   PowerState state = PowerState::Off;
+  std::int32_t rc_mode_in_force = 0;  ///< the CRC value read at the last boot (0 serial, 1 RC position, 2 RC wheel)
   TimeUs boot_end_us = kNever;
   TimeUs last_now_us = 0;
   EepromImage eeprom;
