@@ -10,11 +10,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "emulator/observe/line_writer.hpp"
 #include "emulator/observe/record_replay.hpp"
 #include "emulator/observe/sniffer.hpp"
 #include "emulator/observe/trace.hpp"
 
 namespace lss::observe {
+
+/// A replay runs faster than any disk: its sniffer/trace queues may hold up to
+/// 1 GiB rather than drop lines (a lost line makes the replay output incomplete).
+constexpr std::size_t kReplayQueueBytes = std::size_t{1} << 30;
 
 namespace {
 
@@ -112,14 +117,15 @@ int run_replay_command(int argc, const char* const* argv) {
     for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
       if (!cmd.sniff.empty()) {
         sniffers.push_back(std::make_unique<Sniffer>(replayer->bus(b), [wall0_us](TimeUs t) { return wall0_us + t; }));
-        sniff_files.push_back(std::make_unique<SniffFile>(*sniffers.back(), per_bus_path(cmd.sniff, *replayer, b),
-                                                          cmd.sniff_format == "text" ? SniffFormat::Text
-                                                                                     : SniffFormat::Json,
-                                                          std::size_t{1} << 30));
+        sniff_files.push_back(std::make_unique<SniffFile>(
+            *sniffers.back(), AsyncLineWriter::open(per_bus_path(cmd.sniff, *replayer, b), kReplayQueueBytes),
+            cmd.sniff_format == "text" ? SniffFormat::Text : SniffFormat::Json));
       }
-      if (!cmd.trace.empty())
-        traces.push_back(std::make_unique<TraceRecorder>(replayer->bus(b), per_bus_path(cmd.trace, *replayer, b),
-                                                         cmd.trace_rate_hz));
+      if (!cmd.trace.empty()) {
+        auto writer = AsyncLineWriter::open(per_bus_path(cmd.trace, *replayer, b), kReplayQueueBytes);
+        writer->push(trace_csv_header());
+        traces.push_back(std::make_unique<TraceRecorder>(replayer->bus(b), writer, cmd.trace_rate_hz));
+      }
     }
   } catch (const std::exception& e) {
     std::cerr << "lss-emu replay: error: " << e.what() << "\n";
