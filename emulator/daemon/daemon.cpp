@@ -6,7 +6,10 @@
 #include <sys/prctl.h>
 
 #include <chrono>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
+#include <fstream>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -54,6 +57,28 @@ class InitialValuesStore final : public servo::EepromStore {
   servo::EepromStore& inner_;
   std::map<std::uint32_t, servo::EepromImage> initial_;
 };
+
+/// What the MuJoCo plant of a bus is built from (its servos, loads, supply, user model).
+physics::PlantConfig plant_config(const BusOptions& bo) {
+  physics::PlantConfig pc;
+  pc.supply_mv = bo.supply_mv;
+  pc.ambient_dc = bo.ambient_dc;
+  pc.mjcf_path = bo.mjcf;
+  for (const auto& so : bo.servos) {
+    physics::PlantJoint j;
+    j.servo_id = so.id;
+    j.model = so.model;
+    j.joint_name = so.joint;
+    const LoadOptions& l = *so.load;
+    j.load.inertia_kg_m2 = l.inertia_kg_m2;
+    j.load.mass_kg = l.mass_kg;
+    j.load.arm_m = l.arm_m;
+    j.load.friction_nm = l.friction_nm;
+    j.load.gravity = l.gravity;
+    pc.joints.push_back(j);
+  }
+  return pc;
+}
 
 /// One bus and everything around it.
 struct BusRuntime {
@@ -237,23 +262,7 @@ class Daemon final : public App {
       return std::make_unique<bus::KinematicPlant>(bo.servos.size(), p);
     }
     physics::install_mujoco_warning_handler();
-    physics::PlantConfig pc;
-    pc.supply_mv = bo.supply_mv;
-    pc.ambient_dc = bo.ambient_dc;
-    pc.mjcf_path = bo.mjcf;
-    for (const auto& so : bo.servos) {
-      physics::PlantJoint j;
-      j.servo_id = so.id;
-      j.model = so.model;
-      j.joint_name = so.joint;
-      const LoadOptions& l = *so.load;
-      j.load.inertia_kg_m2 = l.inertia_kg_m2;
-      j.load.mass_kg = l.mass_kg;
-      j.load.arm_m = l.arm_m;
-      j.load.friction_nm = l.friction_nm;
-      j.load.gravity = l.gravity;
-      pc.joints.push_back(j);
-    }
+    const physics::PlantConfig pc = plant_config(bo);
     // MuJoCo steps on a worker thread in lockstep with the bus (threaded_plant.hpp): the I/O thread
     // keeps the wire's pace while a large bus steps; results are identical to stepping inline.
     return std::make_unique<physics::ThreadedPlant>(std::make_unique<physics::MujocoPlant>(pc));
@@ -376,6 +385,24 @@ class Daemon final : public App {
 };
 
 }  // namespace
+
+void write_generated_mjcf(const Options& options) {
+  const std::string where = "--write-mjcf = " + options.write_mjcf;
+  const BusOptions& bo = options.buses.front();
+  if (!bo.mjcf.empty())
+    throw StartupError(where + ": bus " + bo.name + " loads its own model (mjcf = " + bo.mjcf + "): nothing is generated");
+  const physics::PlantConfig pc = plant_config(bo);
+  std::string xml;
+  try {
+    xml = physics::generate_bus_mjcf(pc.joints, physics::ServoModelTable::builtin().bus(), pc.period_us);
+  } catch (const std::exception& e) {
+    throw StartupError(where + ": " + e.what());
+  }
+  std::ofstream out(options.write_mjcf, std::ios::binary | std::ios::trunc);
+  if (out) out << xml;
+  out.close();
+  if (!out) throw StartupError(where + ": cannot write the file (" + std::strerror(errno) + ")");
+}
 
 int run_daemon(const Options& options, const RunHooks& hooks) {
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake-ups within µs, not the default 50 µs slack

@@ -1,6 +1,6 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
 // prints the command table for --list-commands (the fault-kind table for
-// --list-faults), hands `lss-emu ctl ...` to the
+// --list-faults), writes the generated MJCF for --write-mjcf, hands `lss-emu ctl ...` to the
 // control client, and otherwise runs the daemon until SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   }
   lss::daemon::setup_logging(cl.options.log_level);
   try {
+    if (!cl.options.write_mjcf.empty()) {
+      lss::daemon::write_generated_mjcf(cl.options);
+      return 0;
+    }
     return lss::daemon::run_daemon(cl.options);
   } catch (const lss::daemon::StartupError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";

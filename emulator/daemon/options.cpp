@@ -246,6 +246,13 @@ const OptionDef kOptions[] = {
      .top = [](const Input&, Options& o) { o.list_commands = true; }},
     {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_faults = true; }},
+    {.key = "write_mjcf", .place = Place::CommandLine, .type_name = "FILE",
+     .help = "write the MJCF the first bus would generate (as configured) to FILE and exit: a starting point for "
+             "your own --mjcf", .default_text = "off",
+     .top = [](const Input& in, Options& o) {
+       o.write_mjcf = as_string(in);
+       if (o.write_mjcf.empty()) in.fail("a file name");
+     }},
     {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.name = as_string(in);
        if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {

@@ -87,6 +87,7 @@ struct Options {
   std::string log_level = "info";
   bool list_commands = false;
   bool list_faults = false;               ///< --list-faults: print the fault-kind table and exit
+  std::string write_mjcf;                 ///< --write-mjcf FILE: write the first bus's generated MJCF and exit
   bus::Timing timing = bus::Timing::Real;
   double boot_delay_s = 1.25;
   PhysicsKind physics = PhysicsKind::Mujoco;

@@ -3,7 +3,7 @@
 # script imports the one harness, lss_harness.py, from this folder (PYTHONPATH).
 set(LSS_E2E_PYTHON /usr/bin/python3)
 set(LSS_E2E_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
-foreach(t ready boot move timing clients options lifecycle pty_churn crash_safety floods)
+foreach(t ready boot move timing clients options lifecycle pty_churn crash_safety floods write_mjcf)
   add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
   set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
 endforeach()
