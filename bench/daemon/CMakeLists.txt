@@ -2,3 +2,10 @@
 # this is its baseline: an ideal paced echo on a pty (see paced_echo.cpp).
 add_executable(lss_bench_paced_echo paced_echo.cpp)
 target_link_libraries(lss_bench_paced_echo PRIVATE util)
+
+# Regression guard (label "perf", ~6 s): the daemon's CPU per simulated second against a bare
+# mj_step of its own --write-mjcf model, failing only above twice the figure in perf_guard.json.
+add_test(NAME perf_daemon_cost
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/perf_guard.py --build ${PROJECT_BINARY_DIR})
+set_tests_properties(perf_daemon_cost PROPERTIES LABELS perf TIMEOUT 60 RUN_SERIAL TRUE
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

@@ -156,6 +156,45 @@ def spread(values):
         statistics.median(values) * 1e6, pct(values, 90) * 1e6, pct(values, 99) * 1e6, max(values) * 1e6)
 
 
+def physics_bench(a):
+    path = a.physics_bench or os.path.join(a.build, "bench", "physics", "lss_bench_physics")
+    return path if os.path.exists(path) else None
+
+
+def bare_step_cpu(bench, mjcf, steps, paced=False):
+    """CPU seconds of one bare mj_step of `mjcf` (lss_bench_physics --bare-mjcf: its thread's CPU time),
+    back to back or, paced, one a millisecond (caches cold between steps, as in the daemon)."""
+    out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps)] + (["--paced"] if paced else []),
+                         stdout=subprocess.PIPE,
+                         universal_newlines=True, check=True).stdout
+    return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
+
+
+def cost_ratio(binary, emu, bench, bus_args, runs, window_s, steps=2000, paced=False):
+    """Daemon CPU per simulated second (the running `emu`, idle, real timing: one simulated second a
+    second) over a bare mj_step's CPU for one simulated second (1000 steps) of the model the daemon
+    writes with --write-mjcf for the same bus options, in `runs` alternating windows; the median ratio.
+    With paced, also against a bare mj_step paced at 1 kHz ("ratios_paced"). None without the physics bench."""
+    if not bench:
+        return None
+    mjcf = os.path.join(emu.dir, "bus.xml")
+    subprocess.run([binary, "--pty", emu.pty + ".w", "--write-mjcf", mjcf] + bus_args, check=True)
+    daemon, bare, ratios, paced_ratios = [], [], [], []
+    for _ in range(runs):
+        c0, w0 = emu.cpu_s(), time.monotonic()
+        time.sleep(window_s)
+        c1, w1 = emu.cpu_s(), time.monotonic()
+        d = (c1 - c0) / (w1 - w0)
+        b = bare_step_cpu(bench, mjcf, steps) * 1000
+        daemon.append(d)
+        bare.append(b)
+        ratios.append(d / b)
+        if paced:
+            paced_ratios.append(d / (bare_step_cpu(bench, mjcf, 1000, paced=True) * 1000))
+    return {"daemon": statistics.median(daemon), "bare": statistics.median(bare),
+            "ratio": statistics.median(ratios), "ratios": ratios, "ratios_paced": paced_ratios}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
@@ -215,12 +254,9 @@ def main():
     if echo:
         echo_port.close()
         echo_late = echo.stop()
-    # 4. CPU with 251 servos idle (physics running, nobody talking).
-    time.sleep(0.5)
-    c0, w0 = emu.cpu_s(), time.monotonic()
-    time.sleep(3.0 if a.quick else 10.0)
-    c1, w1 = emu.cpu_s(), time.monotonic()
-    cpu = (c1 - c0) / (w1 - w0)
+    # 4. CPU with 251 servos idle (physics running, nobody talking) against a bare mj_step of the
+    #    very model the daemon generated (--write-mjcf), in alternating windows (see cost_ratio).
+    cost = cost_ratio(binary, emu, physics_bench(a), ["--servos", "0-250"], 5, 1.0 if a.quick else 2.0, paced=True)
     port.close()
     emu.stop()
     print("daemon: real timing, 251 servos + MuJoCo, reply time - wire model (query + reply bytes at 10 bits/byte,"
@@ -247,18 +283,14 @@ def main():
                   " (targets: median <= 100, p99 <= 500)" % (
                       late["p50"] - echo_late["p50"], late["p90"] - echo_late["p90"],
                       late["p99"] - echo_late["p99"]))
-    print("daemon: 251 servos idle: %.1f %% of one core; exec -> READY %.0f ms; RSS %.1f MiB" %
-          (cpu * 100, ready251 * 1e3, rss251 / 1024.0))
-
-    bench = a.physics_bench or os.path.join(a.build, "bench", "physics", "lss_bench_physics")
-    if os.path.exists(bench):
-        out = subprocess.run([bench, "--sizes", "251", "--rounds", "5"], stdout=subprocess.PIPE,
-                             universal_newlines=True).stdout
-        m = re.search(r"bare mj_step\s+([\d.]+) us", out)
-        if m:
-            bare = float(m.group(1)) * 1e-6 * 1000  # 1000 steps per second
-            print("daemon: bare mj_step of the 251-servo model at 1 kHz: %.1f %% of one core; daemon/bare %.2f" %
-                  (bare * 100, cpu / bare))
+    print("daemon: 251 servos idle: exec -> READY %.0f ms; RSS %.1f MiB" % (ready251 * 1e3, rss251 / 1024.0))
+    if cost:
+        print("daemon: 251 servos idle: %.1f %% of one core; bare mj_step of its --write-mjcf model at 1 kHz: %.1f %%;"
+              " daemon/bare median %.2f of %d alternating windows [%s] (target <= 1.10)" % (
+                  cost["daemon"] * 100, cost["bare"] * 100, cost["ratio"], len(cost["ratios"]),
+                  ", ".join("%.2f" % r for r in cost["ratios"])))
+        print("daemon:   against a bare mj_step paced at 1 kHz (cold caches, as the daemon's): daemon/bare median %.2f"
+              " [%s]" % (statistics.median(cost["ratios_paced"]), ", ".join("%.2f" % r for r in cost["ratios_paced"])))
     else:
         print("daemon: (bench/physics not built: no bare MuJoCo figure)")
 

@@ -5,7 +5,11 @@
 // Times are this thread's CPU time (CLOCK_THREAD_CPUTIME_ID): on a shared, loaded
 // machine wall time mostly measures the scheduler; CPU time is the cost "on one
 // core". The wall-clock figures are printed beside them.
+// With --bare-mjcf FILE (a model lss-emu --write-mjcf wrote) it prints only the CPU
+// time of a bare mj_step of that model, as the daemon's plant edits it (motor
+// armature, friction, damping of every lss_<id> joint, servo model --model).
 //   lss_bench_physics [--rounds N] [--sizes 1,18,251]
+//   lss_bench_physics --bare-mjcf FILE [--model LSS-ST1] [--steps N] [--paced]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,6 +17,7 @@
 #include <cstring>
 #include <ctime>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "emulator/physics/physics.hpp"
@@ -130,11 +135,51 @@ void run(int n, int rounds) {
   std::fflush(stdout);
 }
 
+// Bare mj_step of a written bus model, the servos at rest (as an idle daemon's).
+// paced: one step per millisecond of wall time, sleeping between (as the daemon's physics thread,
+// whose caches go cold between steps); else back to back (caches hot).
+int run_bare_file(const std::string& path, const std::string& model, int steps, bool paced) {
+  PlantConfig c;
+  c.mjcf_path = path;
+  {
+    const lss::physics::ModelPtr probe = lss::physics::load_mjcf_file(path);
+    for (int j = 0; j < probe->njnt; ++j) {
+      const char* name = mj_id2name(probe.get(), mjOBJ_JOINT, j);
+      if (name == nullptr || std::strncmp(name, "lss_", 4) != 0) continue;
+      PlantJoint pj;
+      pj.servo_id = static_cast<std::uint8_t>(std::atoi(name + 4));
+      pj.model = model;
+      c.joints.push_back(pj);
+    }
+  }
+  MujocoPlant plant(c);
+  for (int k = 0; k < 200; ++k) plant.step();
+  mjModel* m = mj_copyModel(nullptr, &plant.model());
+  mjData* d = mj_makeData(m);
+  mj_copyData(d, m, &plant.data());
+  for (int k = 0; k < 200; ++k) mj_step(m, d);
+  const double c0 = cpu_now_us();
+  auto next = Clock::now();
+  for (int k = 0; k < steps; ++k) {
+    mj_step(m, d);
+    if (paced) std::this_thread::sleep_until(next += std::chrono::milliseconds(1));
+  }
+  const double us = (cpu_now_us() - c0) / steps;
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  std::printf("bare mj_step %.3f us per step (%zu joints, %d steps%s, thread CPU)\n", us, c.joints.size(), steps,
+              paced ? ", one per ms" : "");
+  return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int rounds = 21;
   std::vector<int> sizes = {1, 18, 251};
+  std::string bare_mjcf, model = "LSS-ST1";
+  int steps = 2000;
+  bool paced = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rounds") == 0 && i + 1 < argc) {
       rounds = std::max(1, std::atoi(argv[++i]));
@@ -147,12 +192,22 @@ int main(int argc, char** argv) {
         if (n >= 1 && n <= 254) sizes.push_back(n);
         pos = comma == std::string::npos ? list.size() : comma + 1;
       }
+    } else if (std::strcmp(argv[i], "--bare-mjcf") == 0 && i + 1 < argc) {
+      bare_mjcf = argv[++i];
+    } else if (std::strcmp(argv[i], "--model") == 0 && i + 1 < argc) {
+      model = argv[++i];
+    } else if (std::strcmp(argv[i], "--paced") == 0) {
+      paced = true;
+    } else if (std::strcmp(argv[i], "--steps") == 0 && i + 1 < argc) {
+      steps = std::max(1, std::atoi(argv[++i]));
     } else {
-      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--model NAME] [--steps N] [--paced]\n",
+                   argv[0]);
       return 2;
     }
   }
   lss::physics::install_mujoco_warning_handler();
+  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, model, steps, paced);
   for (const int n : sizes) run(n, rounds);
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }

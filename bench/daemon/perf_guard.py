@@ -1,0 +1,43 @@
+"""Regression guard (CTest perf_daemon_cost, label "perf"): a short version of the daemon bench's
+cost figure. An idle daemon with 251 servos and MuJoCo, its CPU per simulated second against a
+bare mj_step of the model it writes with --write-mjcf (bench_daemon.cost_ratio), the least of a
+few alternating windows (noise only ever adds CPU). Fails only when that ratio exceeds twice the
+figure recorded in perf_guard.json: the real targets stay in the bench (docs/benchmarks.md).
+  /usr/bin/python3 bench/daemon/perf_guard.py --build BUILD"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_daemon  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", required=True)
+    a = ap.parse_args()
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "perf_guard.json")) as f:
+        recorded = json.load(f)["daemon_over_bare_251_idle"]
+    bench = os.path.join(a.build, "bench", "physics", "lss_bench_physics")
+    binary = os.path.join(a.build, "lss-emu")
+    emu = bench_daemon.Emu(binary, "--servos", "0-250", "--boot-delay", "0.3")
+    try:
+        time.sleep(0.7)  # past the boot silence: every servo holding, as in the bench
+        cost = bench_daemon.cost_ratio(binary, emu, bench, ["--servos", "0-250"], 3, 1.0, steps=1000)
+    finally:
+        emu.stop()
+    if cost is None:
+        print("perf guard: %s not built" % bench)
+        return 1
+    best = min(cost["ratios"])
+    limit = 2.0 * recorded
+    print("perf guard: daemon/bare (251 servos idle) windows [%s], least %.2f; recorded %.2f, fails above %.2f" % (
+        ", ".join("%.2f" % r for r in cost["ratios"]), best, recorded, limit))
+    return 0 if best <= limit else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
