@@ -8,6 +8,7 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/daemon/options.hpp"
+#include "emulator/physics/physics.hpp"
 #include "emulator/physics/plant.hpp"
 #include "emulator/servo/eeprom.hpp"
 
@@ -15,6 +16,10 @@ namespace lss::daemon {
 
 /// The bus configuration of `bo` (serials filled in: given, else derived).
 bus::BusConfig bus_config(const Options& opts, const BusOptions& bo);
+
+/// What the MuJoCo plant of `bo` is built from (its servos, loads, supply, user
+/// model file); --write-mjcf generates its MJCF from the same.
+physics::PlantConfig plant_config(const BusOptions& bo);
 
 /// The plant of `bo`: kinematic, or MuJoCo stepped on a worker thread in
 /// lockstep with the bus (results identical to stepping inline). `mjcf_text`,

@@ -1,8 +1,8 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
 // prints the command table for --list-commands (the fault-kind table for
-// --list-faults), hands `lss-emu ctl ...` to the control client and
-// `lss-emu replay ...` to the replayer, `lss-emu sniff FILE` to the sniffer's
-// printer, and otherwise runs the daemon until SIGINT/SIGTERM.
+// --list-faults), writes the generated MJCF for --write-mjcf, hands `lss-emu ctl ...`
+// to the control client, `lss-emu replay ...` to the replayer, `lss-emu sniff FILE`
+// to the sniffer's printer, and otherwise runs the daemon until SIGINT/SIGTERM.
 #include <cstring>
 #include <iostream>
 
@@ -41,6 +41,10 @@ int main(int argc, char** argv) {
   }
   lss::daemon::setup_logging(cl.options.log_level);
   try {
+    if (!cl.options.write_mjcf.empty()) {
+      lss::daemon::write_generated_mjcf(cl.options);
+      return 0;
+    }
     return lss::daemon::run_daemon(cl.options);
   } catch (const lss::daemon::StartupError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";
