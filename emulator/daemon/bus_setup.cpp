@@ -26,19 +26,11 @@ bus::BusConfig bus_config(const Options& opts, const BusOptions& bo) {
   return bc;
 }
 
-std::unique_ptr<physics::Plant> make_plant(const Options& opts, const BusOptions& bo, const std::string& mjcf_text) {
-  if (opts.physics == PhysicsKind::Kinematic) {
-    bus::KinematicPlantParams p;
-    p.supply_mv = bo.supply_mv;
-    p.ambient_dc = bo.ambient_dc;
-    return std::make_unique<bus::KinematicPlant>(bo.servos.size(), p);
-  }
-  physics::install_mujoco_warning_handler();
+physics::PlantConfig plant_config(const BusOptions& bo) {
   physics::PlantConfig pc;
   pc.supply_mv = bo.supply_mv;
   pc.ambient_dc = bo.ambient_dc;
   pc.mjcf_path = bo.mjcf;
-  pc.mjcf_text = mjcf_text;
   for (const auto& so : bo.servos) {
     physics::PlantJoint j;
     j.servo_id = so.id;
@@ -52,6 +44,19 @@ std::unique_ptr<physics::Plant> make_plant(const Options& opts, const BusOptions
     j.load.gravity = l.gravity;
     pc.joints.push_back(j);
   }
+  return pc;
+}
+
+std::unique_ptr<physics::Plant> make_plant(const Options& opts, const BusOptions& bo, const std::string& mjcf_text) {
+  if (opts.physics == PhysicsKind::Kinematic) {
+    bus::KinematicPlantParams p;
+    p.supply_mv = bo.supply_mv;
+    p.ambient_dc = bo.ambient_dc;
+    return std::make_unique<bus::KinematicPlant>(bo.servos.size(), p);
+  }
+  physics::install_mujoco_warning_handler();
+  physics::PlantConfig pc = plant_config(bo);
+  pc.mjcf_text = mjcf_text;
   // MuJoCo steps on a worker thread in lockstep with the bus (threaded_plant.hpp): the I/O thread
   // keeps the wire's pace while a large bus steps; results are identical to stepping inline.
   return std::make_unique<physics::ThreadedPlant>(std::make_unique<physics::MujocoPlant>(pc));

@@ -5,11 +5,13 @@
 
 #include <sys/prctl.h>
 
+#include <cerrno>
 #include <chrono>
 #include <ctime>
 #include <fstream>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -31,6 +33,7 @@
 #include "emulator/observe/recorder.hpp"
 #include "emulator/observe/sniffer.hpp"
 #include "emulator/observe/trace.hpp"
+#include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_store.hpp"
 #include "emulator/servo/servo.hpp"
 
@@ -447,6 +450,24 @@ class Daemon final : public App {
 };
 
 }  // namespace
+
+void write_generated_mjcf(const Options& options) {
+  const std::string where = "--write-mjcf = " + options.write_mjcf;
+  const BusOptions& bo = options.buses.front();
+  if (!bo.mjcf.empty())
+    throw StartupError(where + ": bus " + bo.name + " loads its own model (mjcf = " + bo.mjcf + "): nothing is generated");
+  const physics::PlantConfig pc = plant_config(bo);
+  std::string xml;
+  try {
+    xml = physics::generate_bus_mjcf(pc.joints, physics::ServoModelTable::builtin().bus(), pc.period_us);
+  } catch (const std::exception& e) {
+    throw StartupError(where + ": " + e.what());
+  }
+  std::ofstream out(options.write_mjcf, std::ios::binary | std::ios::trunc);
+  if (out) out << xml;
+  out.close();
+  if (!out) throw StartupError(where + ": cannot write the file (" + std::strerror(errno) + ")");
+}
 
 int run_daemon(const Options& options, const RunHooks& hooks) {
   ::prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);  // wake-ups within µs, not the default 50 µs slack
