@@ -3,6 +3,7 @@
 
 #include "emulator/io/asio.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
@@ -167,154 +168,185 @@ HttpReply http_request(const std::string& url, const std::string& method, const 
   return {parser.get().result_int(), parser.get().body()};
 }
 
-int run_ctl(int argc, char** argv) {
-  std::vector<std::string> args;
-  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
-  if (!args.empty() && args.front() == "ctl" && argc > 0 && std::string(argv[0]) != "ctl") args.erase(args.begin());
-  std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
+namespace {
 
-  CLI::App app{"lss-emu ctl: drive a running lss-emu through its control API", "lss-emu ctl"};
-  app.require_subcommand(1);
-  const char* env_url = std::getenv("LSS_EMU_CONTROL");
-  std::string url = env_url ? env_url : "";
+/// How a reply is printed when --json is not given.
+enum class Show { Servos, Servo, Faults, Fault, Object, Removed };
+
+/// One call of the control API, and how to print its answer.
+struct Request {
+  std::string method = "GET";
+  std::string path;
+  std::string body;
+  Show show = Show::Object;
+};
+
+/// Every option and argument of every subcommand (CLI11 writes into these).
+struct Options {
+  std::string url;
   std::string bus;
   bool json_out = false;
   std::uint32_t timeout_ms = 5000;
-  app.add_option("--control,-c", url, "control URL, e.g. http://127.0.0.1:7070 (default: $LSS_EMU_CONTROL)");
-  app.add_option("--bus", bus, "bus name when the daemon runs several (default: the first)");
-  app.add_flag("--json", json_out, "print the API's JSON instead of a table");
-  app.add_option("--timeout-ms", timeout_ms, "give up on the daemon after this long")->capture_default_str()->check(CLI::Range(1u, 600000u));
-
-  std::string method = "GET", path, body;
-  enum class Show { Servos, Servo, Faults, Fault, Object, Removed } show = Show::Object;
-
-  auto* servos = app.add_subcommand("servos", "every servo's state");
-  auto* servo = app.add_subcommand("servo", "one servo's full state (session and EEPROM too)");
   int servo_id = 0;
-  servo->add_option("ID", servo_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
-
-  auto* power = app.add_subcommand("power", "power a servo off, on, or cycle it (boot silence, session lost)");
   std::string power_action;
-  int power_id = 0;
-  power->add_option("ACTION", power_action, "off, on or cycle")->required()->check(CLI::IsMember({"off", "on", "cycle"}));
-  power->add_option("ID", power_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
-
-  auto* mode = app.add_subcommand("mode", "store a servo's mode (the button menu): in force after a power cycle");
   std::string mode_name;
-  int mode_id = 0;
-  mode->add_option("MODE", mode_name, "serial, rc_position or rc_wheel")
-      ->required()
-      ->check(CLI::IsMember({"serial", "rc_position", "rc_wheel"}));
-  mode->add_option("ID", mode_id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
-
-  auto* env = app.add_subcommand("env", "show, or set, the supply voltage and ambient temperature");
   std::optional<int> supply_mv, ambient_dc;
-  env->add_option("--supply-mv", supply_mv, "supply voltage, mV");
-  env->add_option("--ambient-dc", ambient_dc, "ambient temperature, tenths of °C");
-
-  auto* fault = app.add_subcommand("fault", "add, list, remove faults");
-  fault->require_subcommand(1);
-  auto* fault_add = fault->add_subcommand("add", "add a fault (kinds: lss-emu ctl kinds)");
   std::string kind;
   std::optional<int> fault_servo, duration_ms;
   std::optional<double> probability;
   std::vector<std::string> params;
-  fault_add->add_option("KIND", kind, "fault kind")->required();
-  fault_add->add_option("--servo", fault_servo, "target servo ID (default: the whole bus)");
-  fault_add->add_option("--probability", probability, "chance per reply/frame, 0..1 (default 1)");
-  fault_add->add_option("--duration-ms", duration_ms, "lifetime (default: until removed)");
-  fault_add->add_option("--param,-p", params, "a parameter of the kind, k=v (e.g. delay_ms=20)");
-  auto* fault_list = fault->add_subcommand("list", "active faults");
-  auto* fault_rm = fault->add_subcommand("rm", "remove one fault");
   std::string fault_id;
-  fault_rm->add_option("ID", fault_id, "fault id (f1, ...)")->required();
-  auto* fault_clear = fault->add_subcommand("clear", "remove every fault");
-
-  auto* busc = app.add_subcommand("bus", "baud, wire counters, real-time figures");
-  auto* health = app.add_subcommand("health", "is the daemon up");
-  auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters, units and ranges (offline)");
   bool kinds_markdown = false;
-  kinds->add_flag("--markdown", kinds_markdown, "print the Markdown table of README.md and docs/control-api.md");
 
-  try {
-    app.parse(args);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  /// The path prefix of the chosen bus.
+  std::string prefix() const { return bus.empty() ? "/v1" : "/v1/buses/" + bus; }
+};
 
-  if (kinds->parsed()) {
-    if (kinds_markdown) std::cout << bus::fault_kinds_markdown();
-    else print_kinds(std::cout);
-    return 0;
-  }
-  if (url.empty()) {
-    std::cerr << "lss-emu ctl: give --control URL (the \"control\" field of the daemon's READY line) or set LSS_EMU_CONTROL\n";
-    return 2;
-  }
+/// A bad option value found after parsing; run_ctl prints it and exits 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
-  const std::string prefix = bus.empty() ? "/v1" : "/v1/buses/" + bus;
-  if (servos->parsed()) {
-    path = prefix + "/servos";
-    show = Show::Servos;
-  } else if (servo->parsed()) {
-    path = prefix + "/servos/" + std::to_string(servo_id);
-    show = Show::Servo;
-  } else if (power->parsed()) {
-    method = "POST";
-    path = prefix + "/servos/" + std::to_string(power_id) + "/power";
-    body = dump(Json{{"action", power_action}});
-    show = Show::Servo;
-  } else if (mode->parsed()) {
-    method = "POST";
-    path = prefix + "/servos/" + std::to_string(mode_id) + "/mode";
-    body = dump(Json{{"mode", mode_name}});
-    show = Show::Servo;
-  } else if (env->parsed()) {
-    path = prefix + "/environment";
-    if (supply_mv || ambient_dc) {
-      method = "PUT";
-      Json j = Json::object();
-      if (supply_mv) j["supply_mv"] = *supply_mv;
-      if (ambient_dc) j["ambient_dc"] = *ambient_dc;
-      body = dump(j);
+/// A subcommand that calls the daemon: its CLI11 node and the request it makes.
+struct Command {
+  CLI::App* app;
+  Request (*request)(const Options&);
+};
+
+void add_global_options(CLI::App& app, Options& o) {
+  app.add_option("--control,-c", o.url, "control URL, e.g. http://127.0.0.1:7070 (default: $LSS_EMU_CONTROL)");
+  app.add_option("--bus", o.bus, "bus name when the daemon runs several (default: the first)");
+  app.add_flag("--json", o.json_out, "print the API's JSON instead of a table");
+  app.add_option("--timeout-ms", o.timeout_ms, "give up on the daemon after this long")->capture_default_str()->check(CLI::Range(1u, 600000u));
+}
+
+void add_servo_id(CLI::App* cmd, int& id) {
+  cmd->add_option("ID", id, "servo ID")->required()->check(CLI::Range(0, int(bus::kMaxServoId)));
+}
+
+Request servos_request(const Options& o) { return {"GET", o.prefix() + "/servos", "", Show::Servos}; }
+Request servo_request(const Options& o) { return {"GET", o.prefix() + "/servos/" + std::to_string(o.servo_id), "", Show::Servo}; }
+Request power_request(const Options& o) {
+  return {"POST", o.prefix() + "/servos/" + std::to_string(o.servo_id) + "/power", dump(Json{{"action", o.power_action}}), Show::Servo};
+}
+Request mode_request(const Options& o) {
+  return {"POST", o.prefix() + "/servos/" + std::to_string(o.servo_id) + "/mode", dump(Json{{"mode", o.mode_name}}), Show::Servo};
+}
+Request env_request(const Options& o) {
+  Request r{"GET", o.prefix() + "/environment", "", Show::Object};
+  if (o.supply_mv || o.ambient_dc) {
+    r.method = "PUT";
+    Json j = Json::object();
+    if (o.supply_mv) j["supply_mv"] = *o.supply_mv;
+    if (o.ambient_dc) j["ambient_dc"] = *o.ambient_dc;
+    r.body = dump(j);
+  }
+  return r;
+}
+
+/// `servos`, `servo`, `power`, `mode`, `env`.
+void add_servo_commands(CLI::App& app, Options& o, std::vector<Command>& commands) {
+  commands.push_back({app.add_subcommand("servos", "every servo's state"), servos_request});
+
+  auto* servo = app.add_subcommand("servo", "one servo's full state (session and EEPROM too)");
+  add_servo_id(servo, o.servo_id);
+  commands.push_back({servo, servo_request});
+
+  auto* power = app.add_subcommand("power", "power a servo off, on, or cycle it (boot silence, session lost)");
+  power->add_option("ACTION", o.power_action, "off, on or cycle")->required()->check(CLI::IsMember({"off", "on", "cycle"}));
+  add_servo_id(power, o.servo_id);
+  commands.push_back({power, power_request});
+
+  auto* mode = app.add_subcommand("mode", "store a servo's mode (the button menu): in force after a power cycle");
+  mode->add_option("MODE", o.mode_name, "serial, rc_position or rc_wheel")
+      ->required()
+      ->check(CLI::IsMember({"serial", "rc_position", "rc_wheel"}));
+  add_servo_id(mode, o.servo_id);
+  commands.push_back({mode, mode_request});
+
+  auto* env = app.add_subcommand("env", "show, or set, the supply voltage and ambient temperature");
+  env->add_option("--supply-mv", o.supply_mv, "supply voltage, mV");
+  env->add_option("--ambient-dc", o.ambient_dc, "ambient temperature, tenths of °C");
+  commands.push_back({env, env_request});
+}
+
+Request fault_add_request(const Options& o) {
+  Json j = {{"kind", o.kind}};
+  if (o.fault_servo) j["servo"] = *o.fault_servo;
+  if (o.probability) j["probability"] = *o.probability;
+  if (o.duration_ms) j["duration_ms"] = *o.duration_ms;
+  for (const auto& p : o.params) {
+    auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0) throw UsageError("--param wants k=v, got '" + p + "'");
+    j[p.substr(0, eq)] = param_value(p.substr(eq + 1));
+  }
+  return {"POST", o.prefix() + "/faults", dump(j), Show::Fault};
+}
+Request fault_list_request(const Options& o) { return {"GET", o.prefix() + "/faults", "", Show::Faults}; }
+Request fault_rm_request(const Options& o) { return {"DELETE", o.prefix() + "/faults/" + o.fault_id, "", Show::Removed}; }
+Request fault_clear_request(const Options& o) { return {"DELETE", o.prefix() + "/faults", "", Show::Removed}; }
+
+/// `fault add|list|rm|clear`.
+void add_fault_commands(CLI::App& app, Options& o, std::vector<Command>& commands) {
+  auto* fault = app.add_subcommand("fault", "add, list, remove faults");
+  fault->require_subcommand(1);
+  auto* add = fault->add_subcommand("add", "add a fault (kinds: lss-emu ctl kinds)");
+  add->add_option("KIND", o.kind, "fault kind")->required();
+  add->add_option("--servo", o.fault_servo, "target servo ID (default: the whole bus)");
+  add->add_option("--probability", o.probability, "chance per reply/frame, 0..1 (default 1)");
+  add->add_option("--duration-ms", o.duration_ms, "lifetime (default: until removed)");
+  add->add_option("--param,-p", o.params, "a parameter of the kind, k=v (e.g. delay_ms=20)");
+  commands.push_back({add, fault_add_request});
+  commands.push_back({fault->add_subcommand("list", "active faults"), fault_list_request});
+  auto* rm = fault->add_subcommand("rm", "remove one fault");
+  rm->add_option("ID", o.fault_id, "fault id (f1, ...)")->required();
+  commands.push_back({rm, fault_rm_request});
+  commands.push_back({fault->add_subcommand("clear", "remove every fault"), fault_clear_request});
+}
+
+Request bus_request(const Options& o) { return {"GET", o.bus.empty() ? "/v1/bus" : "/v1/buses/" + o.bus, "", Show::Object}; }
+Request health_request(const Options&) { return {"GET", "/v1/health", "", Show::Object}; }
+
+/// `bus`, `health`.
+void add_daemon_commands(CLI::App& app, std::vector<Command>& commands) {
+  commands.push_back({app.add_subcommand("bus", "baud, wire counters, real-time figures"), bus_request});
+  commands.push_back({app.add_subcommand("health", "is the daemon up"), health_request});
+}
+
+/// Prints an API answer as a table (or key/value lines).
+void print_reply(std::ostream& out, Show show, const Json& j) {
+  switch (show) {
+    case Show::Servos: {
+      std::vector<std::vector<std::string>> rows{servo_header()};
+      for (const auto& s : j) rows.push_back(servo_row(s));
+      print_table(out, rows);
+      break;
     }
-  } else if (fault_add->parsed()) {
-    method = "POST";
-    path = prefix + "/faults";
-    Json j = {{"kind", kind}};
-    if (fault_servo) j["servo"] = *fault_servo;
-    if (probability) j["probability"] = *probability;
-    if (duration_ms) j["duration_ms"] = *duration_ms;
-    for (const auto& p : params) {
-      auto eq = p.find('=');
-      if (eq == std::string::npos || eq == 0) {
-        std::cerr << "lss-emu ctl: --param wants k=v, got '" << p << "'\n";
-        return 2;
-      }
-      j[p.substr(0, eq)] = param_value(p.substr(eq + 1));
+    case Show::Faults: {
+      std::vector<std::vector<std::string>> rows{fault_header()};
+      for (const auto& f : j) rows.push_back(fault_row(f));
+      if (rows.size() == 1) out << "no active faults\n";
+      else print_table(out, rows);
+      break;
     }
-    body = dump(j);
-    show = Show::Fault;
-  } else if (fault_list->parsed()) {
-    path = prefix + "/faults";
-    show = Show::Faults;
-  } else if (fault_rm->parsed()) {
-    method = "DELETE";
-    path = prefix + "/faults/" + fault_id;
-    show = Show::Removed;
-  } else if (fault_clear->parsed()) {
-    method = "DELETE";
-    path = prefix + "/faults";
-    show = Show::Removed;
-  } else if (busc->parsed()) {
-    path = bus.empty() ? "/v1/bus" : "/v1/buses/" + bus;
-  } else if (health->parsed()) {
-    path = "/v1/health";
+    case Show::Fault:
+      print_table(out, {fault_header(), fault_row(j)});
+      break;
+    case Show::Removed:
+      out << "removed " << text_of(j.value("removed", Json())) << '\n';
+      break;
+    case Show::Servo:
+    case Show::Object:
+      print_object(out, j);
+      break;
   }
+}
 
+/// Sends the request and prints the answer; returns the exit status.
+int call_daemon(const Options& o, const Request& r) {
   HttpReply reply;
   try {
-    reply = http_request(url, method, path, body, timeout_ms);
+    reply = http_request(o.url, r.method, r.path, r.body, o.timeout_ms);
   } catch (const std::exception& e) {
     std::cerr << "lss-emu ctl: " << e.what() << '\n';
     return 3;
@@ -322,39 +354,62 @@ int run_ctl(int argc, char** argv) {
   Json j = Json::parse(reply.body, nullptr, false);
   if (reply.status >= 400 || j.is_discarded()) {
     std::string msg = (!j.is_discarded() && j.is_object() && j.contains("error")) ? text_of(j["error"]) : reply.body;
-    std::cerr << "lss-emu ctl: " << method << ' ' << path << ": HTTP " << reply.status << ": " << msg << '\n';
+    std::cerr << "lss-emu ctl: " << r.method << ' ' << r.path << ": HTTP " << reply.status << ": " << msg << '\n';
     return 1;
   }
-  if (json_out) {
-    std::cout << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  if (o.json_out) std::cout << j.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  else print_reply(std::cout, r.show, j);
+  return 0;
+}
+
+/// argv without the program name (and without a leading "ctl" word), reversed for CLI11.
+std::vector<std::string> ctl_args(int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  if (!args.empty() && args.front() == "ctl" && argc > 0 && std::string(argv[0]) != "ctl") args.erase(args.begin());
+  std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
+  return args;
+}
+
+}  // namespace
+
+int run_ctl(int argc, char** argv) {
+  std::vector<std::string> args = ctl_args(argc, argv);
+  CLI::App app{"lss-emu ctl: drive a running lss-emu through its control API", "lss-emu ctl"};
+  app.require_subcommand(1);
+  Options o;
+  const char* env_url = std::getenv("LSS_EMU_CONTROL");
+  o.url = env_url ? env_url : "";
+  add_global_options(app, o);
+  std::vector<Command> commands;
+  add_servo_commands(app, o, commands);
+  add_fault_commands(app, o, commands);
+  add_daemon_commands(app, commands);
+  auto* kinds = app.add_subcommand("kinds", "the fault kinds and their parameters, units and ranges (offline)");
+  kinds->add_flag("--markdown", o.kinds_markdown, "print the Markdown table of README.md and docs/control-api.md");
+
+  try {
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (kinds->parsed()) {
+    if (o.kinds_markdown) std::cout << bus::fault_kinds_markdown();
+    else print_kinds(std::cout);
     return 0;
   }
-  switch (show) {
-    case Show::Servos: {
-      std::vector<std::vector<std::string>> rows{servo_header()};
-      for (const auto& s : j) rows.push_back(servo_row(s));
-      print_table(std::cout, rows);
-      break;
-    }
-    case Show::Faults: {
-      std::vector<std::vector<std::string>> rows{fault_header()};
-      for (const auto& f : j) rows.push_back(fault_row(f));
-      if (rows.size() == 1) std::cout << "no active faults\n";
-      else print_table(std::cout, rows);
-      break;
-    }
-    case Show::Fault:
-      print_table(std::cout, {fault_header(), fault_row(j)});
-      break;
-    case Show::Removed:
-      std::cout << "removed " << text_of(j.value("removed", Json())) << '\n';
-      break;
-    case Show::Servo:
-    case Show::Object:
-      print_object(std::cout, j);
-      break;
+  if (o.url.empty()) {
+    std::cerr << "lss-emu ctl: give --control URL (the \"control\" field of the daemon's READY line) or set LSS_EMU_CONTROL\n";
+    return 2;
   }
-  return 0;
+  auto chosen = std::find_if(commands.begin(), commands.end(), [](const Command& c) { return c.app->parsed(); });
+  if (chosen == commands.end()) return 2;
+  try {
+    return call_daemon(o, chosen->request(o));
+  } catch (const UsageError& e) {
+    std::cerr << "lss-emu ctl: " << e.what() << '\n';
+    return 2;
+  }
 }
 
 }  // namespace lss::control
