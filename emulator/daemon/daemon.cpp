@@ -149,29 +149,49 @@ class Daemon final : public App {
     rt->options = options_.buses[index];
     const BusOptions& bo = rt->options;
     auto bus_log = subsystem_logger("bus");
+    const std::filesystem::path dir = open_state_dir(*rt);
+    const bus::BusConfig bc = bus_config(options_, bo);
+    build_eeprom_stores(*rt, bc);
+    build_bus_and_driver(*rt, bc);
+    if (!bo.pty.empty()) build_pty(*rt);
+    if (!bo.tcp.empty()) build_tcp(*rt);
+    if (!bo.rfc2217.empty()) build_rfc2217(*rt);
+    bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
+                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
+                  options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
+    buses_.push_back(std::move(rt));
+  }
 
-    // EEPROMs: <state-dir>/<bus name>/servo-<serial>.json
-    std::filesystem::path dir = std::filesystem::path(options_.state_dir) / bo.name;
+  /// The bus's EEPROM directory, <state-dir>/<bus name>/ (servo-<serial>.json files); returns its path.
+  std::filesystem::path open_state_dir(BusRuntime& rt) {
+    std::filesystem::path dir = std::filesystem::path(options_.state_dir) / rt.options.name;
     try {
-      rt->file_store = std::make_unique<servo::FileEepromStore>(dir);
+      rt.file_store = std::make_unique<servo::FileEepromStore>(dir);
     } catch (const std::exception& e) {
       throw StartupError(std::string("state-dir = ") + dir.string() + ": " + e.what());
     }
+    return dir;
+  }
 
-    // The bus and its servos.
-    const bus::BusConfig bc = bus_config(options_, bo);
+  /// The write-behind store over the files, and the configured initial EEPROM values over it.
+  void build_eeprom_stores(BusRuntime& rt, const bus::BusConfig& bc) {
+    const BusOptions& bo = rt.options;
     std::map<std::uint32_t, servo::EepromImage> initial;
     for (std::size_t slot = 0; slot < bo.servos.size(); ++slot)
       if (!bo.servos[slot].eeprom.empty()) initial[bc.servos[slot].serial] = bo.servos[slot].eeprom;
     auto eeprom_log = subsystem_logger("servo");
-    rt->writer = std::make_unique<WriteBehindStore>(*rt->file_store, [eeprom_log](std::uint32_t serial,
-                                                                                   const std::string& what) {
+    rt.writer = std::make_unique<WriteBehindStore>(*rt.file_store, [eeprom_log](std::uint32_t serial,
+                                                                                const std::string& what) {
       eeprom_log->error("EEPROM of serial {} not saved: {} (kept in memory; tried again at its next write and at "
                         "shutdown)",
                         serial, what);
     });
-    rt->store = std::make_unique<InitialValuesStore>(*rt->writer, std::move(initial));
+    rt.store = std::make_unique<InitialValuesStore>(*rt.writer, std::move(initial));
+  }
 
+  /// The plant, the bus and its servos, its event log, its driver and observers (and what --record keeps of it).
+  void build_bus_and_driver(BusRuntime& rt, const bus::BusConfig& bc) {
+    const BusOptions& bo = rt.options;
     std::unique_ptr<physics::Plant> plant;
     try {
       plant = make_plant(options_, bo);
@@ -179,52 +199,54 @@ class Daemon final : public App {
       throw StartupError(std::string(bo.mjcf.empty() ? "physics" : "mjcf = " + bo.mjcf) + ": " + e.what());
     }
     if (!options_.record.empty()) {
-      rt->recorded.name = bo.name;
-      for (const auto& sc : bc.servos) rt->recorded.eeproms.push_back({sc.serial, rt->store->load(sc.serial)});
-      if (!bo.mjcf.empty()) rt->recorded.mjcf_text = read_text_file(bo.mjcf);
+      rt.recorded.name = bo.name;
+      for (const auto& sc : bc.servos) rt.recorded.eeproms.push_back({sc.serial, rt.store->load(sc.serial)});
+      if (!bo.mjcf.empty()) rt.recorded.mjcf_text = read_text_file(bo.mjcf);
     }
-    rt->bus = make_bus(options_, bo, std::move(plant), *rt->store);
-    rt->event_log = std::make_unique<EventLog>(*rt->bus, subsystem_logger("servo"));
+    rt.bus = make_bus(options_, bo, std::move(plant), *rt.store);
+    rt.event_log = std::make_unique<EventLog>(*rt.bus, subsystem_logger("servo"));
 
-    rt->driver = std::make_unique<BusDriver>(io_, *rt->bus, start_, subsystem_logger("physics"));
-    BusRuntime* raw = rt.get();
-    rt->driver->set_after_advance([raw](TimeUs) { raw->event_log->flush(); });
-    attach_observers(*rt);
+    rt.driver = std::make_unique<BusDriver>(io_, *rt.bus, start_, subsystem_logger("physics"));
+    BusRuntime* raw = &rt;
+    rt.driver->set_after_advance([raw](TimeUs) { raw->event_log->flush(); });
+    attach_observers(rt);
+  }
 
-    if (!bo.pty.empty()) {
-      try {
-        rt->pty = std::make_unique<io::PtyEndpoint>(
-            io_, bo.pty, bo.baud, subsystem_logger("pty"),
-            [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
-              check_baud(*raw, baud);
-              raw->driver->host_input(bytes, baud);
-            });
-      } catch (const std::exception& e) {
-        throw StartupError(e.what());
-      }
-      rt->driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
-      subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt->pty->slave_path(), bo.baud);
+  /// The --pty endpoint of the bus, wired to its driver.
+  void build_pty(BusRuntime& rt) {
+    const BusOptions& bo = rt.options;
+    BusRuntime* raw = &rt;
+    try {
+      rt.pty = std::make_unique<io::PtyEndpoint>(
+          io_, bo.pty, bo.baud, subsystem_logger("pty"),
+          [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+            check_baud(*raw, baud);
+            raw->driver->host_input(bytes, baud);
+          });
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
     }
-    if (!bo.tcp.empty()) {
-      auto a = parse_listen_address(bo.tcp, "tcp", options_.allow_remote);
-      io::asio::ip::tcp::endpoint ep(io::asio::ip::make_address(a.host), a.port);
-      try {
-        rt->tcp = std::make_unique<io::TcpEndpoint>(io_, ep, subsystem_logger("tcp"),
-                                                    [this, raw](std::span<const std::uint8_t> bytes) {
-                                                      raw->driver->host_input(bytes, raw->options.baud);
-                                                    });
-      } catch (const std::exception& e) {
-        throw StartupError(e.what());
-      }
-      rt->driver->add_output([raw](std::span<const std::uint8_t> b) { raw->tcp->send(b); });
-      subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name,
-                                    rt->tcp->local_address(), bo.baud);
+    rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
+    subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt.pty->slave_path(), bo.baud);
+  }
+
+  /// The --tcp endpoint of the bus (raw bytes), wired to its driver.
+  void build_tcp(BusRuntime& rt) {
+    const BusOptions& bo = rt.options;
+    BusRuntime* raw = &rt;
+    auto a = parse_listen_address(bo.tcp, "tcp", options_.allow_remote);
+    io::asio::ip::tcp::endpoint ep(io::asio::ip::make_address(a.host), a.port);
+    try {
+      rt.tcp = std::make_unique<io::TcpEndpoint>(io_, ep, subsystem_logger("tcp"),
+                                                 [raw](std::span<const std::uint8_t> bytes) {
+                                                   raw->driver->host_input(bytes, raw->options.baud);
+                                                 });
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
     }
-    if (!bo.rfc2217.empty()) build_rfc2217(*rt);
-    bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
-                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
-                  options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
-    buses_.push_back(std::move(rt));
+    rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->tcp->send(b); });
+    subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name, rt.tcp->local_address(),
+                                  bo.baud);
   }
 
   /// The sniffer of the bus, its --sniff file and its --trace, each file opened once (buses may share one).
