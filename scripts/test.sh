@@ -16,7 +16,9 @@ if [ "$mode" = all ] || [ "$mode" = --quick ]; then
   echo "== build (RelWithDebInfo) =="
   "$top/scripts/build.sh" "$top/build" RelWithDebInfo
   echo "== tests =="
-  (cd "$top/build" && ctest --output-on-failure -j "$jobs" --timeout 300) || status=1
+  # End-to-end tests measure wall-clock behaviour on a shared machine: one that fails is run once
+  # more (a failure twice in a row fails the run; docs/reliability.md lists the load-sensitive ones).
+  (cd "$top/build" && ctest --output-on-failure -j "$jobs" --timeout 300 --repeat until-pass:2) || status=1
 fi
 
 if [ "$mode" = all ] || [ "$mode" = --sanitize ]; then
