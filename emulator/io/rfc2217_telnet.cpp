@@ -210,7 +210,11 @@ void TelnetSession::set_control(std::uint8_t v, Output& out) {
 }
 
 void TelnetSession::send_option(std::uint8_t verb, std::uint8_t opt, std::vector<std::uint8_t>& out) {
-  out.insert(out.end(), {kIac, verb, opt});
+  // Three push_backs rather than insert({...}): g++ 12 at -O3 reports a false
+  // -Wstringop-overflow on the initializer_list insert (as with GCC bug 105329).
+  out.push_back(kIac);
+  out.push_back(verb);
+  out.push_back(opt);
 }
 
 void TelnetSession::send_sub(Command cmd, std::span<const std::uint8_t> value, std::vector<std::uint8_t>& out) {
