@@ -29,6 +29,10 @@ void from_json(const nlohmann::json& j, ServoOptions& s) {
   if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
 }
 
+// What a replay needs to rebuild the buses. Left out on purpose: the live run's
+// outputs (sniff, trace, trace_rate_hz, sniff_format: replay takes its own
+// --sniff/--trace), write_mjcf (exits before any bus exists) and the origins
+// (where a key was set only matters to finalize()'s messages).
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, rfc2217, baud, model, ids, mjcf, supply_mv,
                                                 ambient_dc, load, servos)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, scenario, record, state_dir, seed,
