@@ -16,8 +16,7 @@ set(LSS_FUZZ_TARGETS parser bus front_ends)
 set(LSS_FUZZ_LIBS_parser lss_protocol)
 set(LSS_FUZZ_LIBS_bus lss_bus)
 set(LSS_FUZZ_LIBS_front_ends lss_control lss_daemon_options lss_bus)
-# Inputs that once broke an invariant, replayed with the seeds (fuzz/regressions/<target>/).
-set(LSS_FUZZ_REGRESSIONS_parser ${CMAKE_CURRENT_SOURCE_DIR}/regressions/parser)
+# Inputs that once broke an invariant are replayed with the seeds: fuzz/regressions/<target>/.
 
 foreach(t ${LSS_FUZZ_TARGETS})
   if(LSS_FUZZ)
@@ -25,7 +24,7 @@ foreach(t ${LSS_FUZZ_TARGETS})
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   else()
     add_executable(fuzz_${t} ${t}_fuzz.cpp replay_main.cpp)
-    add_test(NAME fuzz_seeds_${t} COMMAND fuzz_${t} ${LSS_FUZZ_SEEDS}/${t} ${LSS_FUZZ_REGRESSIONS_${t}})
+    add_test(NAME fuzz_seeds_${t} COMMAND fuzz_${t} ${LSS_FUZZ_SEEDS}/${t} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
     set_tests_properties(fuzz_seeds_${t} PROPERTIES TIMEOUT 120)
   endif()
   target_include_directories(fuzz_${t} PRIVATE ${LSS_INCLUDE_ROOT})

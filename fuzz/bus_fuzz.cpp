@@ -175,7 +175,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   LSS_FUZZ_CHECK(c.bytes_out == out.size());
   LSS_FUZZ_CHECK(c.frames_in <= c.bytes_in);
   LSS_FUZZ_CHECK(c.garbage_bytes <= c.bytes_in);
-  LSS_FUZZ_CHECK(c.replies_corrupted <= c.replies_out + c.collisions * n);
+  // Each reply is counted once however many faults and collisions hit it.
+  LSS_FUZZ_CHECK(c.replies_corrupted <= c.replies_out && c.replies_delayed <= c.replies_out &&
+                 c.replies_truncated <= c.replies_out);
   if (!run.explained && c.collisions == 0 && c.replies_corrupted == 0 && !run.host_at_other_baud)
     LSS_FUZZ_CHECK(well_formed_replies(out));
   return 0;

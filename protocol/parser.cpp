@@ -217,12 +217,13 @@ std::optional<Frame> Parser::finish() {
       // An exact modifier without a value is ignored (`#5D100T\r`); anything else
       // (`#5D100C\r`) is dropped. No row of the table is such a prefix, so no
       // real command is lost here; check_table() guards that.
-      const bool bare_modifier = run_exact_modifier() != nullptr;
+      if (run_exact_modifier() != nullptr) return complete_command();
+      // Not a modifier: the frame before the run is completed (or discarded,
+      // counting its own bytes), and the run's bytes are dropped on their own.
+      len_ = static_cast<std::uint8_t>(len_ - run_len_);
       auto f = complete_command();
-      if (!bare_modifier) {
-        ++stats_.discarded_frames;
-        stats_.garbage_bytes += run_len_;
-      }
+      ++stats_.discarded_frames;
+      stats_.garbage_bytes += run_len_;
       return f;
     }
     case State::ModValue:

@@ -1,16 +1,25 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets of fuzz/ with clang 14's libFuzzer under ASan+UBSan
-# (own build directory: build-fuzz) and runs each for SECONDS (default 20) from
-# the seed corpus (transcripts, docs' TOML examples). Fails on any finding:
-# a crash, a broken invariant, a leak, a timeout or running out of memory.
-# Prints executions per second and the total of each. Findings are kept under
-# build-fuzz/findings/<target>/ (replay one: build-fuzz/fuzz_<target> FILE).
-#   scripts/fuzz.sh [SECONDS]      LSS_FUZZ_JOBS=N: targets run in parallel (default 1)
+# (own build directory: build-fuzz) and runs each from the seed corpus
+# (transcripts, docs' TOML examples) plus fuzz/regressions/<target>/. Fails on
+# any finding: a crash, a broken invariant, a leak, a timeout or running out of
+# memory. Prints executions per second and the total of each. Findings are kept
+# under build-fuzz/findings/<target>/ (replay one: build-fuzz/fuzz/fuzz_<target> FILE).
+#   scripts/fuzz.sh [SECONDS]   a campaign: random seed, SECONDS (default 20) per target,
+#                               the corpus kept in build-fuzz/corpus/<target>/ and grown run to run
+#   scripts/fuzz.sh --ci        the test suite's leg: seed 1, a fixed number of executions per
+#                               target, a fresh corpus: the same inputs on every machine, so a
+#                               commit that passes here passes in CI (about 90 s on 2 cores)
+#   LSS_FUZZ_JOBS=N             targets run in parallel (default 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds="${1:-20}"
 build=build-fuzz
 jobs="${LSS_FUZZ_JOBS:-1}"
+ci=0
+seconds=20
+if [ "${1:-}" = --ci ]; then ci=1; elif [ -n "${1:-}" ]; then seconds="$1"; fi
+# --ci executions per target: about 30 s each at the rates of docs/reliability.md.
+declare -A ci_runs=([parser]=600000 [bus]=10000 [front_ends]=50000)
 
 scripts/setup.sh
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLSS_FUZZ=ON \
@@ -20,11 +29,21 @@ cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}" fuzz_seeds
 
 run_one() {
   local t="$1" corpus="$build/corpus/$t" findings="$build/findings/$t" log="$build/fuzz-$t.log"
+  local limit=(-max_total_time="$seconds") wrap=()
+  if [ "$ci" = 1 ]; then
+    corpus="$build/corpus-ci/$t"
+    rm -rf "$corpus"
+    # No corpus reloads (timed) and no address randomisation: libFuzzer's comparison tracing
+    # records pointer values, so with ASLR the same seed takes another path after a while.
+    limit=(-seed=1 -runs="${ci_runs[$t]}" -reload=0)
+    if setarch "$(uname -m)" -R true 2>/dev/null; then wrap=(setarch "$(uname -m)" -R); fi
+  fi
+  rm -rf "$findings"  # a finding of an earlier run is in its log; this run reports its own
   mkdir -p "$corpus" "$findings"
   cp -n "$build/fuzz/seeds/$t/"* "$corpus/" 2>/dev/null || true
   cp -n fuzz/regressions/"$t"/* "$corpus/" 2>/dev/null || true
-  local status=0
-  "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=10 \
+  local status=0 start=$SECONDS
+  "${wrap[@]}" "$build/fuzz/fuzz_$t" "${limit[@]}" -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" >"$log" 2>&1 || status=$?
   local runs rate
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
@@ -34,7 +53,9 @@ run_one() {
     tail -30 "$log" >&2
     return 1
   fi
-  echo "fuzz_$t: ${runs} executions in ${seconds} s (${rate} exec/s), no finding"
+  local how=""
+  [ "$ci" = 1 ] && how=", seed 1$([ ${#wrap[@]} -eq 0 ] && echo ' (ASLR on: not reproducible here)')"
+  echo "fuzz_$t: ${runs} executions in $((SECONDS - start)) s (${rate} exec/s${how}), no finding"
 }
 
 failed=0

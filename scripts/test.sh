@@ -3,7 +3,8 @@
 #   scripts/test.sh            normal build: unit + end-to-end tests, then the sanitizer leg
 #   scripts/test.sh --quick    normal build only (no sanitizer leg)
 #   scripts/test.sh --sanitize only the ASan+UBSan leg (unit tests)
-#   scripts/test.sh --fuzz     only the fuzz leg (each fuzz target 30 s, clang; LSS_FUZZ_SECONDS overrides)
+#   scripts/test.sh --fuzz     only the fuzz leg (scripts/fuzz.sh --ci: seed 1, a fixed number of
+#                              executions per target, the same inputs on every machine)
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
@@ -30,8 +31,8 @@ if [ "$mode" = all ] || [ "$mode" = --sanitize ]; then
 fi
 
 if [ "$mode" = all ] || [ "$mode" = --fuzz ]; then
-  echo "== fuzz (libFuzzer, ASan + UBSan, bounded) =="
-  "$top/scripts/fuzz.sh" "${LSS_FUZZ_SECONDS:-30}" || status=1
+  echo "== fuzz (libFuzzer, ASan + UBSan, fixed seed and length) =="
+  "$top/scripts/fuzz.sh" --ci || status=1
 fi
 
 exit $status

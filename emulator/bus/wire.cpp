@@ -25,6 +25,9 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   Ticks ready = reply_ready(ready_us);
   const bool observed = wants(kReplyEvents);
   if (observed) applied.clear();
+  // What the faults did; counted only once the reply is known to go out, so a
+  // reply a later fault drops counts as dropped and nothing else.
+  bool delayed = false, truncated = false, corrupted = false;
   for (auto& f : faults) {
     if (!targets(f, i)) continue;
     const auto& spec = f.active.spec;
@@ -43,22 +46,19 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
       case FaultKind::DelayReply:
         if (rng.chance(spec.probability)) {
           ready += ticks(static_cast<TimeUs>(spec.delay_ms) * 1000);  // virtual time, not wire time
-          ++counters.replies_delayed;
-          acted = true;
+          delayed = acted = true;
         }
         break;
       case FaultKind::TruncateReply:
         if (text.size() > 1 && rng.chance(spec.probability)) {
           text.resize(1 + rng.below(text.size() - 1));
-          ++counters.replies_truncated;
-          acted = true;
+          truncated = acted = true;
         }
         break;
       case FaultKind::CorruptReply:
         if (rng.chance(spec.probability)) {
           flip_bits(text, spec.bit_flips);
-          ++counters.replies_corrupted;
-          acted = true;
+          corrupted = acted = true;
         }
         break;
       default:
@@ -66,6 +66,9 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
     }
     if (acted && observed) applied.push_back({f.active.id, spec.kind});
   }
+  counters.replies_delayed += delayed;
+  counters.replies_truncated += truncated;
+  counters.replies_corrupted += corrupted;  // once per reply, however many faults flipped its bits
   Tx tx;
   tx.seq = next_tx_seq++;
   tx.source = static_cast<int>(i);
@@ -77,7 +80,7 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   tx.baud = s.servo->session_baud();
   tx.bytes = std::move(text);
   tx.absorbed.assign(tx.bytes.size(), false);
-  tx.corrupted_counted = false;
+  tx.corrupted_counted = corrupted;  // a collision later does not count it a second time
   s.tx_free = tx.start + wire_ticks(tx.bytes.size(), tx.baud);
   if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
   ++counters.replies_out;

@@ -2,6 +2,7 @@
 // comes from the bus layer: the fault-kind table (bus/faults.hpp) and the
 // environment's ranges (bus/limits.hpp); this file only maps JSON to them.
 #include "emulator/control/json.hpp"
+#include "protocol/printable.hpp"
 
 #include <cmath>
 #include <string>
@@ -277,24 +278,6 @@ Json to_json(const Environment& env) { return {{"supply_mv", env.supply_mv}, {"a
 
 std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
 
-std::string escape_for_log(std::string_view text, std::size_t max_len) {
-  std::string out;
-  for (char c : text) {
-    if (out.size() >= max_len) {
-      out += "...";
-      break;
-    }
-    auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f && c != '\\') {
-      out += c;
-    } else {
-      static constexpr char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    }
-  }
-  return out;
-}
+std::string escape_for_log(std::string_view text, std::size_t max_len) { return protocol::printable(text, max_len); }
 
 }  // namespace lss::control

@@ -282,7 +282,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
     root = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     throw ScenarioError(std::string(origin) + ":" + std::to_string(e.source().begin.line) + ": invalid TOML: " +
-                        std::string(e.description()));
+                        escape_for_log(e.description(), 200));
   }
 
   Scenario sc;

@@ -1,6 +1,8 @@
 // The readers of one user-given value (see option_input.hpp).
 #include "emulator/daemon/option_input.hpp"
 
+#include "protocol/printable.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -8,9 +10,10 @@
 namespace lss::daemon::detail {
 
 [[noreturn]] void fail(std::string_view where, std::string_view value, std::string_view problem) {
-  std::string msg(where);
+  // Keys and values come from the user's file: a quoted key may hold a line break. The message stays one line.
+  std::string msg = protocol::printable(where);
   msg += " = ";
-  msg += value;
+  msg += protocol::printable(value);
   msg += ": ";
   msg += problem;
   throw ConfigError(msg);

@@ -30,6 +30,7 @@
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
 #include "protocol/parameters.hpp"
+#include "protocol/printable.hpp"
 
 namespace lss::daemon {
 namespace {
@@ -461,7 +462,7 @@ void load_config_text(std::string_view text, std::string_view origin, Options& o
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": invalid TOML: "
-       << e.description();
+       << protocol::printable(e.description());
     throw ConfigError(os.str());
   }
   load_table(root, std::string(origin), opts);

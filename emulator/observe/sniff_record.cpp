@@ -2,6 +2,7 @@
 // allocation beyond the line), text lines aligned in columns, and JSON lines
 // parsed back with nlohmann for `lss-emu sniff FILE`.
 #include "emulator/observe/sniff_record.hpp"
+#include "protocol/printable.hpp"
 
 #include <array>
 #include <charconv>
@@ -151,23 +152,10 @@ void json_event_fields(std::string& out, const SniffRecord& r) {
   }
 }
 
-/// Printable ASCII as is; \r \n as escapes; other bytes as \xNN. One trailing '\r' is dropped.
+/// The frame as printable text (protocol::printable), without its one trailing '\r'.
 std::string text_escape(std::string_view s) {
   if (!s.empty() && s.back() == '\r') s.remove_suffix(1);
-  std::string out;
-  for (char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '\r') out += "\\r";
-    else if (c == '\n') out += "\\n";
-    else if (c < 0x20 || c >= 0x7f || c == '\\') {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out;
+  return protocol::printable(s);
 }
 
 std::string fault_target(const SniffRecord& r) {

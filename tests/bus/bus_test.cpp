@@ -197,6 +197,44 @@ TEST(Wire, TwoServosSameIdCollideDeterministically) {
   EXPECT_EQ(run(1), a) << "same seed, same garbage";
 }
 
+TEST(Wire, AReplyBothCorruptedAndCollidedCountsOnce) {
+  // Found by fuzz_bus: a corrupt_reply fault and a collision on the same
+  // reply counted it twice, and two delay faults delayed it "twice".
+  Rig r({5, 5});
+  bus::FaultSpec corrupt;
+  corrupt.kind = bus::FaultKind::CorruptReply;
+  r.bus->add_fault(corrupt, 0);
+  r.bus->add_fault(corrupt, 0);
+  bus::FaultSpec delay;
+  delay.kind = bus::FaultKind::DelayReply;
+  delay.delay_ms = 1;
+  r.bus->add_fault(delay, 0);
+  r.bus->add_fault(delay, 0);
+  r.send("#5QID\r", kBooted);
+  r.bus->advance_to(kBooted + 20'000);
+  const auto& c = r.bus->counters();
+  EXPECT_EQ(c.replies_out, 2u);
+  EXPECT_EQ(c.collisions, 1u);
+  EXPECT_EQ(c.replies_corrupted, 2u) << "each reply once";
+  EXPECT_EQ(c.replies_delayed, 2u) << "each reply once";
+}
+
+TEST(Wire, ADroppedReplyCountsOnlyAsDropped) {
+  Rig r({5});
+  bus::FaultSpec corrupt;
+  corrupt.kind = bus::FaultKind::CorruptReply;
+  r.bus->add_fault(corrupt, 0);
+  bus::FaultSpec drop;
+  drop.kind = bus::FaultKind::DropReply;
+  r.bus->add_fault(drop, 0);
+  r.send("#5QID\r", kBooted);
+  r.bus->advance_to(kBooted + 10'000);
+  EXPECT_EQ(r.text(), "");
+  EXPECT_EQ(r.bus->counters().replies_dropped, 1u);
+  EXPECT_EQ(r.bus->counters().replies_corrupted, 0u);
+  EXPECT_EQ(r.bus->counters().replies_out, 0u);
+}
+
 TEST(Wire, AServoAnsweringWhileAnotherSendsCollides) {
   Rig r({1, 2});
   // The host asks servo 2 before servo 1's reply has ended.

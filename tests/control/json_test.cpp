@@ -176,7 +176,7 @@ TEST(Dump, InvalidUtf8NeverThrows) {
 }
 
 TEST(EscapeForLog, ControlBytesAndLength) {
-  EXPECT_EQ(escape_for_log("a\nb"), "a\\x0ab");
+  EXPECT_EQ(escape_for_log("a\nb\x01"), "a\\nb\\x01");
   EXPECT_EQ(escape_for_log(std::string(100, 'x'), 4), "xxxx...");
 }
 

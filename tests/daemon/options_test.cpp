@@ -201,7 +201,10 @@ INSTANTIATE_TEST_SUITE_P(
                       BadTomlCase{"[[servo]]\nid = 1\neeprom = { colour = 3 }", "servo[0].eeprom.colour", "unknown EEPROM key"},
                       BadTomlCase{"[[servo]]\nid = 1\neeprom = { led = \"red\" }", "servo[0].eeprom.led", "expected an integer"},
                       BadTomlCase{"this is not toml", "test.toml:1", "invalid TOML"},
-                      BadTomlCase{"log_level = \"loud\"", "log_level", "expected one of"}));
+                      BadTomlCase{"log_level = \"loud\"", "log_level", "expected one of"},
+                      // Found by fuzz_front_ends: a quoted key or a string value may hold a line break.
+                      BadTomlCase{"\"col\\nour\" = 1", "col\\nour", "unknown key"},
+                      BadTomlCase{"model = \"LSS\\nXX\"", "LSS\\nXX", "unknown model"}));
 
 TEST(Finalize, Conflicts) {
   EXPECT_NE(error_of([] { from_toml("[[bus]]\nname=\"a\"\n[[bus]]\nname=\"a\"\n"); }).find("two buses"),

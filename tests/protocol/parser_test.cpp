@@ -243,6 +243,17 @@ TEST(Parser, OverlongFrameIsDiscardedThenResyncs) {
   EXPECT_EQ(p.stats().discarded_frames, 1u);
 }
 
+TEST(Parser, AMalformedFrameEndingInANonModifierRunCountsEachByteOnce) {
+  // Found by fuzz_parser: the value is beyond 32 bits, so the frame is
+  // discarded, and "C" (not a modifier of D) was counted a second time.
+  Parser p;
+  EXPECT_EQ(describe(parse_all("#5D99999999999C\r", &p)), "");
+  EXPECT_EQ(p.stats().garbage_bytes, 15u);
+  Parser q;
+  EXPECT_EQ(describe(parse_all("#5D100C\r", &q)), "5 D 100");
+  EXPECT_EQ(q.stats().garbage_bytes, 1u) << "only the C";
+}
+
 TEST(Parser, EndlessDigitsStayBoundedAndDiscarded) {
   Parser p;
   std::string line = "#5D" + std::string(100000, '7') + "\r#5QD\r";
