@@ -25,6 +25,10 @@ using namespace lss;
 
 constexpr std::size_t kMaxHostBytes = 1024;      // bounds the run's virtual length
 constexpr TimeUs kMaxStepUs = 200'000;
+// Physics periods the input picks from. Ticks are most of a run's cost and not
+// what this target explores, so the first (what the seeds get) is coarse; the
+// bus must keep its invariants at any period a plant reports.
+constexpr TimeUs kPlantPeriodsUs[] = {10'000, 1'000, 2'000, 20'000};
 
 // A MemoryEepromStore that checks every image a servo saves.
 class CheckingStore final : public servo::EepromStore {
@@ -136,10 +140,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cfg.timing = in.byte() & 1 ? bus::Timing::Fast : bus::Timing::Real;
   cfg.boot_delay_us = static_cast<TimeUs>(in.byte() % 4) * 10'000;
   cfg.seed = in.byte();
-  const std::size_t n = 1 + in.byte() % 4;
+  const std::uint8_t shape = in.byte();
+  const std::size_t n = 1 + shape % 4;
   for (std::size_t i = 0; i < n; ++i) cfg.servos.push_back({static_cast<std::uint8_t>(i), "LSS-ST1", 0});
+  bus::KinematicPlantParams plant;
+  plant.period_us = kPlantPeriodsUs[(shape / 4) % std::size(kPlantPeriodsUs)];
   CheckingStore store;
-  bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(n), store, 0);
+  bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(n, plant), store, 0);
   std::vector<std::uint8_t> out;
   b.set_output_sink([&](std::span<const std::uint8_t> bytes, TimeUs) {
     out.insert(out.end(), bytes.begin(), bytes.end());
@@ -166,9 +173,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     b.advance_to(now);
   }
-  // Long enough for every host byte still in flight (1 KiB at 9600 baud) and every delayed reply (< 300 ms).
-  now += 1'500'000;
-  b.advance_to(now);
+  // Until every host byte still in flight (1 KiB at 9600 baud: ~1.1 s) has
+  // arrived and every reply (delayed: < 300 ms) has gone out; a noise fault
+  // may keep the line busy to the end.
+  for (const TimeUs end = now + 1'500'000; now < end && !b.wire_idle();) {
+    now += 10'000;
+    b.advance_to(now);
+  }
 
   const bus::BusCounters& c = b.counters();
   LSS_FUZZ_CHECK(c.bytes_in + c.host_bytes_overflowed == run.host_bytes);
