@@ -129,21 +129,23 @@ def behind_warnings(emu):
 
 
 def sample(emu):
-    rt = emu.get("/v1/bus")["real_time"]
+    bus = emu.get("/v1/bus")
+    rt = bus["real_time"]
     return {"rss": emu.rss_kb(), "fds": fd_count(emu.proc.pid), "resyncs": rt["resyncs"],
+            "late": rt["late_ticks"], "ticks": bus["counters"]["physics_ticks"],
             "lost": rt["lost_us"], "lag": rt["max_lag_us"], "behind": behind_warnings(emu),
             "p99": rt["reply_byte_late_us"]["p99"]}
 
 
 def row(minute, s, h, c):
-    return ("%3d  %8d %4d  %7d %6d %7d %5d  %5d %6d  %7d %9d %10d %6d" %
+    return ("%3d  %8d %4d  %7d %6d %7d %5d  %5d %6d  %7d %9d %10d %6d %10d" %
             (minute, s["rss"], s["fds"], h.queries, h.missed, h.garbled, h.slow, c.faults, c.polls,
-             s["resyncs"], s["lost"], s["lag"], s["behind"]))
+             s["resyncs"], s["lost"], s["lag"], s["behind"], s["late"]))
 
 
 def idle_row(s):
-    return "      idle: %8d %4d  resyncs %d lost_us %d max_lag_us %d behind %d" % (
-        s["rss"], s["fds"], s["resyncs"], s["lost"], s["lag"], s["behind"])
+    return "      idle: %8d %4d  resyncs %d lost_us %d max_lag_us %d behind %d late_ticks %d" % (
+        s["rss"], s["fds"], s["resyncs"], s["lost"], s["lag"], s["behind"], s["late"])
 
 
 def main():
@@ -162,7 +164,7 @@ def main():
           % (a.minutes, busy.proc.pid, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS)))
     print("(counts are totals since the start; slow: round trip > %d ms; behind: 'behind > 20 ms' warnings)"
           % (SLOW_S * 1000))
-    print("min   rss_kB  fds  queries missed garbled  slow faults  polls  resyncs   lost_us max_lag_us behind")
+    print("min   rss_kB  fds  queries missed garbled  slow faults  polls  resyncs   lost_us max_lag_us behind late_ticks")
     s0, i0 = sample(busy), sample(idle)
     print(row(0, s0, host, ctl))
     print(idle_row(i0))
@@ -201,9 +203,16 @@ def summary(rows, s0, i0, host, ctl):
     print("soak: %d queries, %d missed, %d garbled (target 0), %d slower than %d ms; %d faults added, %d API polls,"
           " %d API errors" % (host.queries, host.missed, host.garbled, host.slow, SLOW_S * 1000, ctl.faults,
                               ctl.polls, ctl.errors))
-    print("soak: late ticks, busy: resyncs %d, lost_us %d, max_lag_us %d, 'behind >20 ms' warnings %d,"
+    def late(a, b):  # late ticks after minute 1, per million periods run
+        ticks = b["ticks"] - a["ticks"]
+        return b["late"] - a["late"], ticks, 1e6 * (b["late"] - a["late"]) / ticks if ticks else 0.0
+    bl, bt, bppm = late(b1, bn)
+    il, it, ippm = late(i1, inn)
+    print("soak: late ticks after minute 1 (run > 1 ms after due): busy %d of %d periods (%.1f ppm), idle %d of %d"
+          " (%.1f ppm); target: busy not beyond idle" % (bl, bt, bppm, il, it, ippm))
+    print("soak: busy: resyncs %d, lost_us %d, max_lag_us %d, 'behind >20 ms' warnings %d,"
           " reply byte lateness p99 %d us" % (bn["resyncs"], bn["lost"], bn["lag"], bn["behind"], bn["p99"]))
-    print("soak: late ticks, idle: resyncs %d, lost_us %d, max_lag_us %d, 'behind >20 ms' warnings %d"
+    print("soak: idle: resyncs %d, lost_us %d, max_lag_us %d, 'behind >20 ms' warnings %d"
           % (inn["resyncs"], inn["lost"], inn["lag"], inn["behind"]))
 
 

@@ -28,22 +28,57 @@ struct Frame;
 
 namespace lss::bus {
 
-/// Counters of the wire (GET /v1/bus).
+/// Counters of the bus (GET /v1/bus "counters", /metrics, transcripts' `? COUNTER`).
+/// Each has one row in kBusCounters below: its name and meaning are written once.
 struct BusCounters {
-  std::uint64_t bytes_in = 0;        ///< host → servos
-  std::uint64_t bytes_out = 0;       ///< servos → host
-  std::uint64_t frames_in = 0;       ///< frames decoded at the host's baud
-  std::uint64_t replies_out = 0;     ///< reply frames put on the wire
-  std::uint64_t replies_dropped = 0; ///< by faults
-  std::uint64_t replies_corrupted = 0;  ///< by faults or collisions
-  std::uint64_t collisions = 0;      ///< overlapping transmissions
-  std::uint64_t garbage_bytes = 0;   ///< bytes the parser discarded
-  std::uint64_t replies_delayed = 0;    ///< by delay_reply faults
-  std::uint64_t replies_truncated = 0;  ///< by truncate_reply faults
-  std::uint64_t noise_bytes = 0;        ///< random bytes put on the line by noise faults
-  std::uint64_t host_bytes_overflowed = 0;  ///< host bytes dropped: more than kMaxHostBacklog in flight
-  std::uint64_t frames_unheard = 0;     ///< frames some servo missed (other baud, silent fault)
+  std::uint64_t bytes_in = 0;
+  std::uint64_t bytes_out = 0;
+  std::uint64_t frames_in = 0;
+  std::uint64_t replies_out = 0;
+  std::uint64_t replies_dropped = 0;
+  std::uint64_t replies_corrupted = 0;
+  std::uint64_t collisions = 0;
+  std::uint64_t garbage_bytes = 0;
+  std::uint64_t replies_delayed = 0;
+  std::uint64_t replies_truncated = 0;
+  std::uint64_t noise_bytes = 0;
+  std::uint64_t host_bytes_overflowed = 0;
+  std::uint64_t frames_unheard = 0;
+  std::uint64_t physics_ticks = 0;
 };
+
+/// One counter: its name (JSON key; /metrics `lss_bus_<name>_total`), the field, what it counts.
+struct BusCounterRow {
+  std::string_view name;
+  std::uint64_t BusCounters::*field;
+  std::string_view help;
+};
+
+inline constexpr BusCounterRow kBusCounters[] = {
+    {"bytes_in", &BusCounters::bytes_in, "Bytes the host sent to the servos."},
+    {"bytes_out", &BusCounters::bytes_out, "Bytes the servos sent to the host (collisions and faults included)."},
+    {"frames_in", &BusCounters::frames_in, "Frames decoded from the host's bytes."},
+    {"replies_out", &BusCounters::replies_out, "Reply frames put on the wire."},
+    {"replies_dropped", &BusCounters::replies_dropped, "Replies dropped by faults."},
+    {"replies_corrupted", &BusCounters::replies_corrupted,
+     "Replies corrupted by faults or collisions (each reply once)."},
+    {"collisions", &BusCounters::collisions, "Overlapping transmissions on the servo line."},
+    {"garbage_bytes", &BusCounters::garbage_bytes, "Host bytes the parser discarded."},
+    {"replies_delayed", &BusCounters::replies_delayed, "Replies delayed by faults."},
+    {"replies_truncated", &BusCounters::replies_truncated, "Replies truncated by faults."},
+    {"noise_bytes", &BusCounters::noise_bytes, "Random bytes put on the line by noise faults."},
+    {"host_bytes_overflowed", &BusCounters::host_bytes_overflowed,
+     "Host bytes dropped because too many were in flight."},
+    {"frames_unheard", &BusCounters::frames_unheard, "Frames a servo missed (other baud, silent fault)."},
+    {"physics_ticks", &BusCounters::physics_ticks, "Physics periods run (servo control laws and a plant step)."},
+};
+
+/// The row of a counter name, or nullptr.
+constexpr const BusCounterRow* find_bus_counter(std::string_view name) {
+  for (const auto& row : kBusCounters)
+    if (row.name == name) return &row;
+  return nullptr;
+}
 
 /// Bauds a bus and a servo accept: the protocol page's list plus 750000 and 921600 (firmware 370).
 std::span<const std::uint32_t> supported_bauds();

@@ -43,6 +43,7 @@ void Bus::Impl::run_physics() {
     notify(kPhysicsEvents, [&](BusObserver* o) { o->on_physics(e); });
   }
   plant->step();
+  ++counters.physics_ticks;
   next_physics += ticks(plant->period_us());
 }
 

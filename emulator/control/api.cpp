@@ -46,6 +46,7 @@ Json bus_json(ControlTarget& bus) {
                       {"resyncs", rt->resyncs},
                       {"lost_us", rt->lost_us},
                       {"max_lag_us", rt->max_lag_us},
+                      {"late_ticks", rt->late_ticks},
                       {"reply_bytes", rt->reply_bytes},
                       {"reply_byte_late_us",
                        {{"p50", rt->reply_byte_late_p50_us},

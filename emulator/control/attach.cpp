@@ -67,6 +67,7 @@ void attach(daemon::App& app) {
       r.resyncs = st.resyncs;
       r.lost_us = st.lost_us;
       r.max_lag_us = st.max_lag_us;
+      r.late_ticks = st.late_ticks;
       r.reply_bytes = late.count();
       r.reply_byte_late_p50_us = late.percentile_us(0.50);
       r.reply_byte_late_p90_us = late.percentile_us(0.90);

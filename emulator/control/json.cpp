@@ -257,21 +257,9 @@ Json to_json(const bus::ActiveFault& f, TimeUs now_us) {
 }
 
 Json to_json(const bus::BusCounters& c) {
-  return {
-      {"bytes_in", c.bytes_in},
-      {"bytes_out", c.bytes_out},
-      {"frames_in", c.frames_in},
-      {"replies_out", c.replies_out},
-      {"replies_dropped", c.replies_dropped},
-      {"replies_corrupted", c.replies_corrupted},
-      {"collisions", c.collisions},
-      {"garbage_bytes", c.garbage_bytes},
-      {"replies_delayed", c.replies_delayed},
-      {"replies_truncated", c.replies_truncated},
-      {"noise_bytes", c.noise_bytes},
-      {"host_bytes_overflowed", c.host_bytes_overflowed},
-      {"frames_unheard", c.frames_unheard},
-  };
+  Json j = Json::object();
+  for (const auto& row : bus::kBusCounters) j[std::string(row.name)] = c.*row.field;
+  return j;
 }
 
 Json to_json(const Environment& env) { return {{"supply_mv", env.supply_mv}, {"ambient_dc", env.ambient_dc}}; }

@@ -41,6 +41,7 @@ struct RealTimeReport {
   std::uint64_t resyncs = 0;       ///< times the bus fell > 250 ms behind and gave the lag up
   TimeUs lost_us = 0;              ///< virtual time given up by those re-syncs
   TimeUs max_lag_us = 0;           ///< worst lag behind the clock at a wake-up
+  std::uint64_t late_ticks = 0;    ///< physics periods run > 1 ms after their wall-clock due time
   std::uint64_t reply_bytes = 0;   ///< bytes the lateness figures cover
   TimeUs reply_byte_late_p50_us = 0;
   TimeUs reply_byte_late_p90_us = 0;

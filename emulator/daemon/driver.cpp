@@ -67,9 +67,19 @@ TimeUs BusDriver::resync_if_far_behind() {
   return target;
 }
 
+void BusDriver::advance(TimeUs to, TimeUs clock) {
+  const TimeUs late_before = clock - limits_.late_tick_us;  // periods due before this run late
+  if (bus_.now_us() < late_before) {
+    const std::uint64_t ticks = bus_.counters().physics_ticks;
+    bus_.advance_to(std::min(to, late_before - 1));
+    stats_.late_ticks += bus_.counters().physics_ticks - ticks;
+  }
+  bus_.advance_to(to);
+}
+
 TimeUs BusDriver::sync() {
   TimeUs now = resync_if_far_behind();
-  if (now > bus_.now_us()) bus_.advance_to(now);
+  if (now > bus_.now_us()) advance(now, now);
   flush();
   return std::max(now, bus_.now_us());
 }
@@ -107,7 +117,7 @@ void BusDriver::run_due() {
 
   const auto wall0 = Clock::now();
   while (bus_.now_us() < target) {
-    bus_.advance_to(std::min(target, bus_.now_us() + limits_.slice_us));
+    advance(std::min(target, bus_.now_us() + limits_.slice_us), clock_now_us());
     flush();
     if (Clock::now() - wall0 > std::chrono::microseconds(limits_.wall_budget_us)) {
       // Let endpoints in; come back at once for the rest.

@@ -34,6 +34,9 @@ struct DriverLimits {
   /// replies over without a timer wake-up per microsecond of it. Bounded, so
   /// motion and physics stay on the wall clock to within this.
   TimeUs fast_lookahead_us = 1'000;
+  /// A physics period that runs more than this after its wall-clock due time
+  /// is counted late (DriverStats::late_ticks): it missed its 1 ms slot.
+  TimeUs late_tick_us = 1'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
@@ -42,6 +45,10 @@ struct DriverStats {
   std::uint64_t resyncs = 0;
   TimeUs lost_us = 0;          ///< virtual time given up by re-syncs
   TimeUs max_lag_us = 0;       ///< worst lag seen at a wake-up
+  /// Physics periods run more than DriverLimits::late_tick_us after their
+  /// wall-clock due time (of BusCounters::physics_ticks; periods a re-sync
+  /// gives up are in lost_us instead).
+  std::uint64_t late_ticks = 0;
   /// Every servo→host byte: when it was handed to the endpoints minus when it
   /// finished on the modelled wire (what the emulator adds to the wire's timing).
   LatenessHistogram reply_byte_late;
@@ -85,6 +92,8 @@ class BusDriver {
   void finish_wire_burst();
   /// The clock's now, after giving up the lag when the bus is too far behind (logged).
   TimeUs resync_if_far_behind();
+  /// bus.advance_to(to) when the clock reads `clock`; counts the physics periods it runs late.
+  void advance(TimeUs to, TimeUs clock);
   void flush();
   void arm();
 

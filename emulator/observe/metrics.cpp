@@ -1,4 +1,4 @@
-// Prometheus text: one table of wire counters, the fault and real-time
+// Prometheus text: the bus's counter table (bus::kBusCounters), the fault and real-time
 // families, and per-servo gauges from each servo's snapshot.
 #include "emulator/observe/metrics.hpp"
 
@@ -19,33 +19,6 @@ std::string number(double v) {
   else std::snprintf(buf, sizeof buf, "%.9g", v);
   return buf;
 }
-
-struct WireCounter {
-  std::string_view name;
-  std::string_view help;
-  std::uint64_t bus::BusCounters::*field;
-};
-
-// One row per wire counter of GET /v1/bus.
-constexpr std::array<WireCounter, 13> kWireCounters = {{
-    {"lss_bus_bytes_in_total", "Bytes the host sent to the servos.", &bus::BusCounters::bytes_in},
-    {"lss_bus_bytes_out_total", "Bytes the servos sent to the host (collisions and faults included).",
-     &bus::BusCounters::bytes_out},
-    {"lss_bus_frames_in_total", "Frames decoded from the host's bytes.", &bus::BusCounters::frames_in},
-    {"lss_bus_replies_out_total", "Reply frames put on the wire.", &bus::BusCounters::replies_out},
-    {"lss_bus_replies_dropped_total", "Replies dropped by faults.", &bus::BusCounters::replies_dropped},
-    {"lss_bus_replies_corrupted_total", "Replies corrupted by faults or collisions.",
-     &bus::BusCounters::replies_corrupted},
-    {"lss_bus_replies_delayed_total", "Replies delayed by faults.", &bus::BusCounters::replies_delayed},
-    {"lss_bus_replies_truncated_total", "Replies truncated by faults.", &bus::BusCounters::replies_truncated},
-    {"lss_bus_collisions_total", "Overlapping transmissions on the servo line.", &bus::BusCounters::collisions},
-    {"lss_bus_garbage_bytes_total", "Host bytes the parser discarded.", &bus::BusCounters::garbage_bytes},
-    {"lss_bus_noise_bytes_total", "Random bytes put on the line by noise faults.", &bus::BusCounters::noise_bytes},
-    {"lss_bus_host_bytes_overflowed_total", "Host bytes dropped because too many were in flight.",
-     &bus::BusCounters::host_bytes_overflowed},
-    {"lss_bus_frames_unheard_total", "Frames a servo missed (other baud, silent fault).",
-     &bus::BusCounters::frames_unheard},
-}};
 
 struct ServoGauge {
   std::string_view name;
@@ -104,6 +77,11 @@ void real_time_families(PromText& p, std::span<const MetricsSource> buses) {
   each([&](const bus::Bus& b, const RealTimeFigures& rt) {
     p.sample("lss_physics_lost_us_total", bus_label(b), static_cast<double>(rt.lost_us));
   });
+  p.family("lss_physics_late_ticks_total", "counter",
+           "Physics periods run more than 1 ms after their wall-clock due time (of lss_bus_physics_ticks_total).");
+  each([&](const bus::Bus& b, const RealTimeFigures& rt) {
+    p.sample("lss_physics_late_ticks_total", bus_label(b), static_cast<double>(rt.late_ticks));
+  });
   p.family("lss_physics_max_lag_us", "gauge", "Worst lag of physics behind real time at a wake-up, microseconds.");
   each([&](const bus::Bus& b, const RealTimeFigures& rt) {
     p.sample("lss_physics_max_lag_us", bus_label(b), static_cast<double>(rt.max_lag_us));
@@ -155,9 +133,10 @@ std::span<const TimeUs> lateness_bucket_bounds_us() { return kLatenessBounds; }
 
 std::string format_metrics(std::span<const MetricsSource> buses) {
   PromText p;
-  for (const auto& c : kWireCounters) {
-    p.family(c.name, "counter", c.help);
-    for (const auto& m : buses) p.sample(c.name, bus_label(*m.bus), static_cast<double>(m.bus->counters().*c.field));
+  for (const auto& c : bus::kBusCounters) {
+    const std::string name = "lss_bus_" + std::string(c.name) + "_total";
+    p.family(name, "counter", c.help);
+    for (const auto& m : buses) p.sample(name, bus_label(*m.bus), static_cast<double>(m.bus->counters().*c.field));
   }
   p.family("lss_bus_faults_active", "gauge", "Faults active on the bus.");
   for (const auto& m : buses) p.sample("lss_bus_faults_active", bus_label(*m.bus), static_cast<double>(m.bus->faults().size()));

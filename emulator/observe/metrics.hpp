@@ -39,6 +39,7 @@ struct RealTimeFigures {
   std::uint64_t resyncs = 0;       ///< times the bus fell too far behind and skipped ahead
   TimeUs lost_us = 0;              ///< virtual time given up by re-syncs
   TimeUs max_lag_us = 0;           ///< worst lag behind the clock at a wake-up
+  std::uint64_t late_ticks = 0;    ///< physics periods run > 1 ms after their wall-clock due time
   /// Reply bytes handed to the endpoints after their wire time: cumulative
   /// count at or below each upper bound (µs), ascending; plus count and sum.
   std::vector<std::pair<TimeUs, std::uint64_t>> late_buckets;

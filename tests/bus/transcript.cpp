@@ -173,18 +173,7 @@ bus::FaultSpec parse_fault(const std::string& text) {
 }
 
 std::uint64_t counter_value(const bus::BusCounters& c, const std::string& name) {
-  if (name == "bytes_in") return c.bytes_in;
-  if (name == "bytes_out") return c.bytes_out;
-  if (name == "frames_in") return c.frames_in;
-  if (name == "replies_out") return c.replies_out;
-  if (name == "replies_dropped") return c.replies_dropped;
-  if (name == "replies_corrupted") return c.replies_corrupted;
-  if (name == "replies_delayed") return c.replies_delayed;
-  if (name == "replies_truncated") return c.replies_truncated;
-  if (name == "collisions") return c.collisions;
-  if (name == "garbage_bytes") return c.garbage_bytes;
-  if (name == "noise_bytes") return c.noise_bytes;
-  if (name == "frames_unheard") return c.frames_unheard;
+  if (const bus::BusCounterRow* row = bus::find_bus_counter(name)) return c.*row->field;
   throw std::invalid_argument("unknown counter \"" + name + "\"");
 }
 

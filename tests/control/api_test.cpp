@@ -149,6 +149,7 @@ TEST_F(ApiTest, BusRealTimeFiguresWhenTheDaemonHasThem) {
   rt.resyncs = 1;
   rt.lost_us = 300'000;
   rt.max_lag_us = 310'000;
+  rt.late_ticks = 12;
   rt.reply_bytes = 64;
   rt.reply_byte_late_p50_us = 21;
   rt.reply_byte_late_p90_us = 40;
@@ -160,6 +161,7 @@ TEST_F(ApiTest, BusRealTimeFiguresWhenTheDaemonHasThem) {
   EXPECT_EQ(j["resyncs"], 1);
   EXPECT_EQ(j["lost_us"], 300000);
   EXPECT_EQ(j["max_lag_us"], 310000);
+  EXPECT_EQ(j["late_ticks"], 12);
   EXPECT_EQ(j["reply_bytes"], 64);
   EXPECT_EQ(j["reply_byte_late_us"], (Json{{"p50", 21}, {"p90", 40}, {"p99", 180}, {"max", 950}}));
   EXPECT_EQ(call("GET", "/v1/buses/bus0").body["real_time"]["reply_bytes"], 64);

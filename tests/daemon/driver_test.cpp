@@ -71,3 +71,22 @@ TEST(Driver, RealTimingKeepsTheWireOnTheClock) {
   EXPECT_EQ(r.out, "");
   EXPECT_FALSE(r.bus->wire_idle());
 }
+
+TEST(Driver, CountsThePhysicsPeriodsItRunsLate) {
+  // The clock says 100 ms have passed; the bus has run 95 ms of them. Of the
+  // periods sync() runs now, those due more than 1 ms ago are late.
+  Rig r(bus::Timing::Real);
+  r.bus->advance_to(95'000);
+  const std::uint64_t ticks_before = r.bus->counters().physics_ticks;
+  r.driver->start(daemon::BusDriver::Clock::now() - std::chrono::milliseconds(100));
+  r.driver->sync();
+  const TimeUs clock_after = r.driver->clock_now_us();
+  const std::uint64_t ran = r.bus->counters().physics_ticks - ticks_before;
+  const std::uint64_t late = r.driver->stats().late_ticks;
+  // Periods fall on whole milliseconds: 96..98 ms are due more than 1 ms
+  // before a clock of at least 100 ms; any period due before the clock read
+  // after sync() minus 1 ms may be.
+  EXPECT_GE(late, 3u);
+  EXPECT_LE(late, static_cast<std::uint64_t>((clock_after - 1'000) / 1'000 - 95));
+  EXPECT_GT(ran, late) << "the periods of the last millisecond are on time";
+}

@@ -115,9 +115,13 @@ class ObserveTest(unittest.TestCase):
             self.assertEqual(value(fam, "lss_bus_faults_active", bus="bus0"), 1)
             self.assertEqual(value(fam, "lss_servo_powered", bus="bus0", id=2), 1)
             self.assertGreater(value(fam, "lss_servo_voltage_mv", bus="bus0", id=1), 5000)
+            ticks = value(fam, "lss_bus_physics_ticks_total", bus="bus0")
+            self.assertGreater(ticks, 100)  # well over 0.1 s of 1 ms periods have run
+            self.assertLessEqual(value(fam, "lss_physics_late_ticks_total", bus="bus0"), ticks)
             for f in ("lss_servo_status", "lss_servo_position_ddeg", "lss_servo_current_ma",
                       "lss_servo_temperature_dc", "lss_servo_safe_reason", "lss_bus_garbage_bytes_total",
-                      "lss_reply_byte_lateness_us", "lss_physics_resyncs_total"):
+                      "lss_reply_byte_lateness_us", "lss_physics_resyncs_total",
+                      "lss_physics_late_ticks_total"):
                 self.assertIn(f, fam)
             port.close()
             self.assertEqual(d.stop(), 0)

@@ -67,6 +67,7 @@ TEST(Metrics, WireCountersFaultsAndServoGaugesOfABus) {
   rt.late_count = 8;
   rt.late_sum_us = 420;
   rt.resyncs = 1;
+  rt.late_ticks = 4;
   const MetricsSource src[] = {{&b, &rt}};
   const auto m = parse(format_metrics(src));
   EXPECT_EQ(m.at(R"(lss_bus_frames_in_total{bus="bus0"})"), 1);
@@ -81,6 +82,9 @@ TEST(Metrics, WireCountersFaultsAndServoGaugesOfABus) {
   EXPECT_EQ(m.at(R"(lss_reply_byte_lateness_us_bucket{bus="bus0",le="+Inf"})"), 8);
   EXPECT_EQ(m.at(R"(lss_reply_byte_lateness_us_count{bus="bus0"})"), 8);
   EXPECT_EQ(m.at(R"(lss_physics_resyncs_total{bus="bus0"})"), 1);
+  EXPECT_EQ(m.at(R"(lss_physics_late_ticks_total{bus="bus0"})"), 4);
+  EXPECT_EQ(m.at(R"(lss_bus_physics_ticks_total{bus="bus0"})"), static_cast<double>(b.counters().physics_ticks));
+  EXPECT_GT(b.counters().physics_ticks, 1000u) << "1.4 s of 1 ms periods";
 }
 
 TEST(Metrics, LabelValuesAreEscaped) {
