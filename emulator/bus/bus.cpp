@@ -99,7 +99,11 @@ void Bus::set_output_sink(OutputSink sink) { impl_->sink = std::move(sink); }
 const BusConfig& Bus::config() const { return impl_->config; }
 const BusCounters& Bus::counters() const { return impl_->counters; }
 std::size_t Bus::servo_count() const { return impl_->slots.size(); }
-servo::Servo& Bus::servo(std::size_t slot) { return *impl_->slots.at(slot).servo; }
+servo::Servo& Bus::servo(std::size_t slot) {
+  servo::Servo& s = *impl_->slots.at(slot).servo;
+  impl_->servos_changed();  // the caller may change its timers
+  return s;
+}
 const servo::Servo& Bus::servo(std::size_t slot) const { return *impl_->slots.at(slot).servo; }
 physics::Plant& Bus::plant() { return *impl_->plant; }
 TimeUs Bus::now_us() const { return impl_->now_us(); }

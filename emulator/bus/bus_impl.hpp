@@ -148,6 +148,14 @@ struct Bus::Impl {
   detail::TickScale scale;  ///< virtual µs ↔ ticks (see Ticks)
   detail::Rng rng;
   std::vector<Slot> slots;
+  /// The earliest servo timer (servo_deadline over all slots) and its slot,
+  /// kept between events: a servo's timer changes only when the bus calls
+  /// into it (frame, tick, power, stored mode, outside access), and each of
+  /// those calls servos_changed(). Saves a scan of every servo per event.
+  mutable bool servo_deadlines_dirty = true;
+  mutable detail::Ticks earliest_servo_deadline = detail::kNeverTicks;
+  mutable std::size_t earliest_servo_slot = 0;
+  void servos_changed() { servo_deadlines_dirty = true; }
   struct ObserverEntry {
     BusObserver* observer;  ///< null: removed while notifying (erased after)
     EventMask events;

@@ -83,6 +83,7 @@ void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
     delivering = true;
     frame_delivered = &frame;
     s.servo->on_frame(frame, t, s.reply_fn);
+    servos_changed();
     frame_delivered = nullptr;
     delivering = false;
   }

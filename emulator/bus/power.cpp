@@ -18,10 +18,12 @@ void Bus::Impl::set_power(std::size_t i, bool on) {
     s.powered = true;
     plant->set_powered(i, true);
     s.servo->power_on(now_us());
+    servos_changed();
     announce_power(i, true);
   } else {
     s.powered = false;
     s.servo->power_off(now_us());
+    servos_changed();
     plant->set_powered(i, false);
     // A reply being sent is cut where it is; queued ones never start.
     std::erase_if(line, [&](const Tx& tx) { return tx.source == static_cast<int>(i); });
@@ -61,6 +63,7 @@ void Bus::set_stored_rc_mode(std::size_t slot, std::int32_t rc_mode, TimeUs now_
   if (slot >= impl_->slots.size()) throw std::out_of_range("mode: no slot " + std::to_string(slot));
   advance_to(now_us);
   impl_->slots[slot].servo->set_stored_rc_mode(rc_mode);
+  impl_->servos_changed();
   impl_->announce({.kind = InputKind::StoredRcMode, .slot = slot, .value = rc_mode});
 }
 

@@ -24,7 +24,15 @@ Bus::Impl::Next Bus::Impl::next_event() const {
     if (faults[i].next_noise != kNeverTicks) consider(n, faults[i].next_noise, Ev::Noise, i);
   }
   if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
-  for (std::size_t i = 0; i < slots.size(); ++i) consider(n, servo_deadline(i), Ev::Tick, i);
+  if (servo_deadlines_dirty) {
+    earliest_servo_deadline = kNeverTicks;
+    for (std::size_t i = 0; i < slots.size(); ++i) {
+      const Ticks d = servo_deadline(i);
+      if (d < earliest_servo_deadline) earliest_servo_deadline = d, earliest_servo_slot = i;
+    }
+    servo_deadlines_dirty = false;
+  }
+  if (earliest_servo_deadline != kNeverTicks) consider(n, earliest_servo_deadline, Ev::Tick, earliest_servo_slot);
   if (any_powered()) consider(n, next_physics, Ev::Physics, 0);
   for (std::size_t i = 0; i < line.size(); ++i) consider(n, line[i].next_end(), Ev::TxByte, i);
   return n;
@@ -66,6 +74,7 @@ void Bus::Impl::advance_to(TimeUs now_us_target) {
       case Ev::Tick:
         slots[n.index].last_tick_us = now_us();
         slots[n.index].servo->tick(now_us());
+        servos_changed();
         break;
       case Ev::Physics:
         run_physics();
