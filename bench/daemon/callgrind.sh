@@ -10,7 +10,8 @@ build=${1:-$here/../../build}
 secs=${2:-30}
 servos=${3:-0-250}
 dir=$(mktemp -d /tmp/lss-callgrind.XXXX)
-trap 'rm -rf "$dir"' EXIT
+# LSS_CALLGRIND_KEEP=1 keeps the profile and the annotations (the directory is printed).
+if [ -n "${LSS_CALLGRIND_KEEP:-}" ]; then echo "callgrind: files in $dir" >&2; else trap 'rm -rf "$dir"' EXIT; fi
 valgrind --tool=callgrind --instr-atstart=no --callgrind-out-file="$dir/cg.out" "$build/lss-emu" \
   --servos "$servos" --pty "$dir/tty" --state-dir "$dir/state" --boot-delay 0.3 --log-level warn \
   >"$dir/out" 2>"$dir/err" &

@@ -28,7 +28,7 @@ def main():
             lines.append((int(m.group(1).replace(",", "")), m.group(2)))
     total = next(c for c, n in lines if n.startswith("PROGRAM TOTALS"))
     tree = open(sys.argv[2]).read()
-    ticks = int(re.search(r"MujocoPlant::step\(\) \((\d+)x\).*\n.*\*\s+\?\?\?:mj_step ", tree).group(1))
+    ticks = int(re.search(r"MujocoPlant::step\(\) \(([\d,]+)x\).*\n.*\*\s+\?\?\?:mj_step ", tree).group(1).replace(",", ""))
     mj = inclusive(lines, r":mj_step \[")
     plant_step = inclusive(lines, r"MujocoPlant::step\(\) \[")
     command = inclusive(lines, r"MujocoPlant::command\(")

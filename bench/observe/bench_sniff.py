@@ -2,12 +2,15 @@
 
 251 servos at 921600 baud, real timing, MuJoCo; a host loop queries #<id>QD for every
 ID in turn, each as soon as the previous reply arrived, for --seconds. Run three
-times: nothing enabled, --sniff FILE, --sniff FILE --trace FILE.csv (100 Hz). For
-each: round trips per second, how late reply bytes left the daemon after their
-wire time (p50/p99/max, the daemon's own histogram from GET /v1/bus), re-syncs,
-the daemon's CPU, and the sniffer lines written and dropped.
+times: nothing enabled, --sniff FILE, --sniff FILE --trace FILE.csv (100 Hz),
+and that again --rounds times in alternating order, so each configuration sees
+the same moments of a shared machine. For each run: round trips per second, how
+late reply bytes left the daemon after their wire time (p50/p99/max, the
+daemon's own histogram from GET /v1/bus), physics periods run late (> 1 ms after
+due) of those run, re-syncs, the daemon's CPU, and the sniffer lines written and
+dropped.
 
-    /usr/bin/python3 bench/observe/bench_sniff.py --build build [--seconds 10]
+    /usr/bin/python3 bench/observe/bench_sniff.py --build build [--seconds 10] [--rounds 2]
 """
 
 import argparse
@@ -18,6 +21,7 @@ import select
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 import urllib.request
@@ -68,7 +72,9 @@ def run(binary, seconds, extra):
     wall = time.monotonic() - t0
     c1 = cpu()
     with urllib.request.urlopen(ready["control"] + "/v1/bus", timeout=10) as r:
-        rt = json.loads(r.read().decode()).get("real_time", {})
+        bus = json.loads(r.read().decode())
+    rt = bus.get("real_time", {})
+    rt["physics_ticks"] = bus["counters"]["physics_ticks"]
     port.close()
     p.send_signal(signal.SIGTERM)
     p.wait(30)
@@ -86,16 +92,23 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--rounds", type=int, default=2)
     a = ap.parse_args()
     binary = os.path.join(a.build, "lss-emu")
-    for name, extra in (("nothing enabled", []), ("--sniff", ["--sniff", "WORK/s.jsonl"]),
-                        ("--sniff + --trace 100 Hz", ["--sniff", "WORK/s.jsonl", "--trace", "WORK/t.csv"])):
-        r = run(binary, a.seconds, extra)
-        rt = r["rt"]
-        late = rt.get("reply_byte_late_us", {})
-        print("sniff bench: %-26s %6.0f round trips/s, %d unanswered; reply bytes late p50 %s us, p99 %s us, "
-              "max %s us; %s re-sync(s); daemon CPU %.0f %% of a core; %d sniffer lines, %d dropped" %
-              (name, r["trips_s"], r["no_reply"], late.get("p50"), late.get("p99"), late.get("max"), rt.get("resyncs"), r["cpu"] * 100, r["lines"], r["dropped"]))
+    configs = [("nothing enabled", []), ("--sniff", ["--sniff", "WORK/s.jsonl"]),
+               ("--sniff + --trace 100 Hz", ["--sniff", "WORK/s.jsonl", "--trace", "WORK/t.csv"])]
+    for k in range(a.rounds):
+        for name, extra in (configs if k % 2 == 0 else configs[::-1]):
+            r = run(binary, a.seconds, extra)
+            rt = r["rt"]
+            late = rt.get("reply_byte_late_us", {})
+            print("sniff bench: %-26s %6.0f round trips/s, %d unanswered; reply bytes late p50 %s us, p99 %s us, "
+                  "max %s us; late ticks %s of %s; %s re-sync(s); daemon CPU %.0f %% of a core; %d sniffer lines, "
+                  "%d dropped" %
+                  (name, r["trips_s"], r["no_reply"], late.get("p50"), late.get("p99"), late.get("max"),
+                   rt.get("late_ticks"), rt.get("physics_ticks"), rt.get("resyncs"), r["cpu"] * 100, r["lines"],
+                   r["dropped"]))
+            sys.stdout.flush()
 
 
 if __name__ == "__main__":

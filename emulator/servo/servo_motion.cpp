@@ -228,6 +228,16 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
   if (state != PowerState::Serial) return limp_command();
   protect(now_us, period_s);
   enforce_limits(now_us);
+  if (motion == MotionMode::Limp) {
+    // A limp servo (after boot, L, safe mode: most servos of an idle bus)
+    // drives nothing: no reference to compute and nothing to be stuck on.
+    // The controller still sees the period, so it resets as for any limp one.
+    ControlInput limp;
+    limp.mode = DriveMode::Limp;
+    control_step(limp, sensors, spec.motor, period_s, ctrl);
+    clear_stuck();
+    return limp_command();
+  }
 
   double p_ref = 0.0, v_ref = 0.0;
   const ControlInput in = control_input(now_us, p_ref, v_ref);
@@ -251,9 +261,10 @@ void Servo::Impl::protect(TimeUs now_us, double period_s) {
   if (safe == SafeReason::None && r != SafeReason::None) enter_safe_mode(r);
 
   // CH / CL: end the move when the current reaches the modifier's value.
+  if (motion == MotionMode::Limp || (!limp_current_ma && !halt_current_ma)) return;
   const double i_ma = std::fabs(sensors.motor_current_a) * 1000.0;
   const bool moving = phase(now_us) != ProfilePhase::Done || motion == MotionMode::Wheel;
-  if (motion != MotionMode::Limp && moving) {
+  if (moving) {
     if (limp_current_ma && i_ma >= *limp_current_ma) {
       go_limp();
     } else if (halt_current_ma && i_ma >= *halt_current_ma) {
