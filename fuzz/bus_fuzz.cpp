@@ -25,6 +25,12 @@ using namespace lss;
 
 constexpr std::size_t kMaxHostBytes = 1024;      // bounds the run's virtual length
 constexpr TimeUs kMaxStepUs = 200'000;
+// Bounds the run's virtual length too: noise faults fill the line at up to
+// baud/10 bytes a second each, several overlapping, and every noise byte is
+// checked against every transmission it overlaps: 3.7 s of that (4 million
+// collisions) took 0.65 s without sanitizers, a timeout under them. The
+// faults are cleared before the tail for the same reason.
+constexpr TimeUs kMaxRunUs = 1'500'000;
 // Physics periods the input picks from. Ticks are most of a run's cost and not
 // what this target explores, so the first (what the seeds get) is coarse; the
 // bus must keep its invariants at any period a plant reports.
@@ -155,7 +161,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   Run run;
   TimeUs now = 0;
-  while (!in.empty()) {
+  while (!in.empty() && now < kMaxRunUs) {
     now += static_cast<TimeUs>(in.u16()) * 4 % kMaxStepUs;
     const std::uint8_t op = in.byte();
     if (op < 160) {
@@ -172,6 +178,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       action(b, in, now, run);
     }
     b.advance_to(now);
+  }
+  if (!b.faults().empty()) {
+    b.clear_faults(now);
+    run.explained = true;
   }
   // Until every host byte still in flight (1 KiB at 9600 baud: ~1.1 s) has
   // arrived and every reply (delayed: < 300 ms) has gone out; a noise fault
