@@ -1,0 +1,102 @@
+"""Two lss-emu builds (before / after a change) against bare mj_step, in one run.
+
+Both daemons run the same bus (default: 251 idle servos, real timing) side by side; in each
+window their CPU is read over the same wall-clock seconds, then a bare mj_step of the model
+they generate (--write-mjcf) is timed. Each figure is a ratio taken in one window, so both
+builds see the same moments of a shared machine; the medians are printed.
+
+With --host, each window instead drives one daemon at a time with a full-speed host loop
+(#<id>QD to every ID in turn at 921600, each as soon as the reply arrived), alternating
+which goes first; its CPU over the window is compared as above.
+
+    /usr/bin/python3 bench/daemon/cost_vs.py --before OLD/lss-emu --after NEW/lss-emu \\
+        --physics-bench BUILD/bench/physics/lss_bench_physics [--windows 5] [--seconds 2] [--host]
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import serial
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_daemon import Emu, bare_step_cpu  # noqa: E402
+
+BUS = ["--servos", "0-250", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0"]
+
+
+def booted(emu):
+    port = serial.Serial(emu.pty, 921600, timeout=0.05)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        port.write(b"#250QID\r")
+        if port.read_until(b"\r").endswith(b"\r"):
+            return port
+    raise RuntimeError("no reply from servo 250")
+
+
+def host_window(emu, port, seconds):
+    """CPU seconds per second of `emu` while a host queries it at full speed; round trips/s."""
+    c0, t0 = emu.cpu_s(), time.monotonic()
+    trips, i = 0, 0
+    while time.monotonic() - t0 < seconds:
+        port.write(b"#%dQD\r" % i)
+        trips += port.read_until(b"\r").endswith(b"\r")
+        i = (i + 1) % 251
+    wall = time.monotonic() - t0
+    return (emu.cpu_s() - c0) / wall, trips / wall
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--before", required=True)
+    ap.add_argument("--after", required=True)
+    ap.add_argument("--physics-bench", required=True)
+    ap.add_argument("--windows", type=int, default=5)
+    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--host", action="store_true")
+    a = ap.parse_args()
+
+    emus = {"before": Emu(a.before, *BUS), "after": Emu(a.after, *BUS)}
+    try:
+        ports = {k: booted(e) for k, e in emus.items()}
+        mjcf = os.path.join(emus["after"].dir, "bus.xml")
+        subprocess.run([a.after, "--pty", emus["after"].pty + ".w", "--write-mjcf", mjcf] + BUS, check=True)
+        ratio = {"before": [], "after": []}
+        trips = {"before": [], "after": []}
+        for w in range(a.windows):
+            cpu = {}
+            if a.host:
+                order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
+                for k in order:
+                    cpu[k], t = host_window(emus[k], ports[k], a.seconds)
+                    trips[k].append(t)
+            else:
+                c0 = {k: e.cpu_s() for k, e in emus.items()}
+                t0 = time.monotonic()
+                time.sleep(a.seconds)
+                wall = time.monotonic() - t0
+                cpu = {k: (e.cpu_s() - c0[k]) / wall for k, e in emus.items()}
+            bare = bare_step_cpu(a.physics_bench, mjcf, 2000) * 1000  # CPU s per simulated second
+            for k in cpu:
+                ratio[k].append(cpu[k] / bare)
+            print("window %d: bare mj_step %.1f %% of a core; before %.1f %% (%.2f x bare), after %.1f %% "
+                  "(%.2f x bare)%s" % (w + 1, bare * 100, cpu["before"] * 100, ratio["before"][-1],
+                                       cpu["after"] * 100, ratio["after"][-1],
+                                       "; round trips/s %.0f / %.0f" % (trips["before"][-1], trips["after"][-1])
+                                       if a.host else ""))
+            sys.stdout.flush()
+        print("cost_vs (%s): daemon / bare mj_step, median of %d windows: before %.2f, after %.2f "
+              "(after / before %.3f)" % ("full-speed host at 921600" if a.host else "251 servos idle", a.windows,
+                                         statistics.median(ratio["before"]), statistics.median(ratio["after"]),
+                                         statistics.median(x / y for x, y in zip(ratio["after"], ratio["before"]))))
+    finally:
+        for e in emus.values():
+            e.stop()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""Several 251-servo buses in one lss-emu (issue 15, "Scale").
+
+Writes a config of --buses buses of --servos servos each (IDs from 0, real timing, MuJoCo,
+nobody talking), starts the daemon and measures exec -> READY, then over --seconds: the
+"physics behind real time" warnings in its log (start-up included), the late physics ticks
+and re-syncs each bus reports (GET /v1/bus), and the daemon's CPU. Beside it, in the same
+run, a bare mj_step of one bus's model (--write-mjcf of that bus) times the bus count: the
+ratio daemon CPU / bare CPU.
+
+    /usr/bin/python3 bench/daemon/scale.py --build build [--buses 4] [--servos 251] [--seconds 60]
+"""
+
+import argparse
+import json
+import os
+import re
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_daemon import bare_step_cpu  # noqa: E402
+
+BEHIND = "behind real time"
+
+
+def cpu_s(pid):
+    with open("/proc/%d/stat" % pid) as f:
+        parts = f.read().rsplit(")", 1)[1].split()
+    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--physics-bench", help="default: BUILD/bench/physics/lss_bench_physics")
+    ap.add_argument("--buses", type=int, default=4)
+    ap.add_argument("--servos", type=int, default=251)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    a = ap.parse_args()
+    binary = os.path.join(a.build, "lss-emu")
+    bench = a.physics_bench or os.path.join(a.build, "bench", "physics", "lss_bench_physics")
+    work = tempfile.mkdtemp(prefix="lss-bench-scale-")
+    try:
+        servos = "0-%d" % (a.servos - 1)
+        conf = os.path.join(work, "buses.toml")
+        with open(conf, "w") as f:
+            f.write('state_dir = "%s"\ncontrol = "127.0.0.1:0"\nlog_level = "info"\n' % os.path.join(work, "state"))
+            for i in range(a.buses):
+                f.write('\n[[bus]]\nname = "bus%d"\npty = "%s"\nservos = "%s"\n' % (i, os.path.join(work, "tty%d" % i),
+                                                                                    servos))
+        mjcf = os.path.join(work, "bus.xml")
+        subprocess.run([binary, "--pty", os.path.join(work, "w"), "--servos", servos, "--write-mjcf", mjcf], check=True)
+
+        log_path = os.path.join(work, "log")
+        t0 = time.monotonic()
+        p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"))
+        line = b""
+        while not line.endswith(b"\n"):
+            r, _, _ = select.select([p.stdout], [], [], 60)
+            if not r:
+                raise RuntimeError("no READY")
+            b = os.read(p.stdout.fileno(), 1)
+            if not b:
+                raise RuntimeError("exited: " + open(log_path).read())
+            line += b
+        ready_ms = (time.monotonic() - t0) * 1000
+        ready = json.loads(line.decode().split(" ", 1)[1])
+        c0, w0 = cpu_s(p.pid), time.monotonic()
+        time.sleep(a.seconds)
+        c1, w1 = cpu_s(p.pid), time.monotonic()
+        daemon = (c1 - c0) / (w1 - w0)
+        with urllib.request.urlopen(ready["control"] + "/v1/buses", timeout=10) as r:
+            buses = json.loads(r.read().decode())
+        p.send_signal(signal.SIGTERM)
+        p.wait(30)
+        log = open(log_path, errors="replace").read()
+        behind = [l for l in log.splitlines() if BEHIND in l]
+        bare = bare_step_cpu(bench, mjcf, 2000) * 1000 * a.buses  # CPU s per simulated second, all buses
+        print("scale: %d buses x %d servos: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
+              "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d" %
+              (a.buses, a.servos, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind)))
+        for b in buses:
+            rt = b.get("real_time", {})
+            print("scale:   %s: physics ticks %d, late %d, re-syncs %d, max lag %d us" % (
+                b["name"], b["counters"]["physics_ticks"], rt.get("late_ticks", -1), rt.get("resyncs", -1),
+                rt.get("max_lag_us", -1)))
+        for l in behind[:8]:
+            print("scale:   log: " + re.sub(r"^\S+ \S+ ", "", l))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
