@@ -4,11 +4,14 @@
 
 #include <algorithm>
 
+#include "emulator/physics/threaded_plant.hpp"
+
 namespace lss::daemon {
 
 BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point start,
                      std::shared_ptr<spdlog::logger> log, DriverLimits limits)
-    : io_(io), bus_(bus), start_(start), log_(std::move(log)), limits_(limits), timer_(io) {
+    : io_(io), bus_(bus), start_(start), log_(std::move(log)), limits_(limits), timer_(io),
+      threaded_(dynamic_cast<physics::ThreadedPlant*>(&bus.plant())) {
   bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs at_us) {
     out_.insert(out_.end(), bytes.begin(), bytes.end());
     out_due_.emplace_back(at_us, bytes.size());
@@ -87,6 +90,11 @@ TimeUs BusDriver::sync() {
 void BusDriver::host_input(std::span<const std::uint8_t> bytes, std::uint32_t host_baud) {
   if (stopped_) return;
   TimeUs now = sync();
+  last_host_us_ = now;
+  if (threaded_ && threaded_->is_inline()) {  // a host is talking: steps back on the worker
+    threaded_->set_inline(false);
+    ++stats_.steps_moved_to_worker;
+  }
   bus_.host_write(bytes, now, host_baud);
   bus_.advance_to(now);
   finish_wire_burst();
@@ -131,8 +139,16 @@ void BusDriver::run_due() {
   }
   finish_wire_burst();
   flush();
+  steps_inline_when_quiet();
   if (after_advance_) after_advance_(bus_.now_us());
   arm();
+}
+
+void BusDriver::steps_inline_when_quiet() {
+  if (!threaded_ || threaded_->is_inline() || !bus_.wire_idle()) return;
+  if (bus_.now_us() - last_host_us_ < limits_.inline_physics_after_quiet_us) return;
+  threaded_->set_inline(true);
+  ++stats_.steps_moved_inline;
 }
 
 void BusDriver::arm() {

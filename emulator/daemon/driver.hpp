@@ -20,6 +20,10 @@
 #include "emulator/io/asio.hpp"
 #include "emulator/time.hpp"
 
+namespace lss::physics {
+class ThreadedPlant;
+}  // namespace lss::physics
+
 namespace lss::daemon {
 
 /// Tunables of the driver (defaults suit a 1 ms physics period).
@@ -37,6 +41,11 @@ struct DriverLimits {
   /// A physics period that runs more than this after its wall-clock due time
   /// is counted late (DriverStats::late_ticks): it missed its 1 ms slot.
   TimeUs late_tick_us = 1'000;
+  /// A MuJoCo bus (ThreadedPlant) steps on the I/O thread once the host has
+  /// been quiet this long and the wire is idle, and on its physics thread
+  /// again from the next host byte on: no hand-off while nobody talks (the
+  /// idle cost), no step holding a reply byte while somebody does.
+  TimeUs inline_physics_after_quiet_us = 100'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
@@ -49,6 +58,8 @@ struct DriverStats {
   /// wall-clock due time (of BusCounters::physics_ticks; periods a re-sync
   /// gives up are in lost_us instead).
   std::uint64_t late_ticks = 0;
+  /// Times the physics steps moved to the I/O thread (host quiet) and back (host talking).
+  std::uint64_t steps_moved_inline = 0, steps_moved_to_worker = 0;
   /// Every servo→host byte: when it was handed to the endpoints minus when it
   /// finished on the modelled wire (what the emulator adds to the wire's timing).
   LatenessHistogram reply_byte_late;
@@ -96,6 +107,8 @@ class BusDriver {
   void advance(TimeUs to, TimeUs clock);
   void flush();
   void arm();
+  /// Moves a ThreadedPlant's steps to the I/O thread when the host has been quiet (see DriverLimits).
+  void steps_inline_when_quiet();
 
   io::asio::io_context& io_;
   bus::Bus& bus_;
@@ -109,6 +122,8 @@ class BusDriver {
   /// Per sink call not yet flushed: when its bytes finished on the wire, and how many.
   std::vector<std::pair<TimeUs, std::size_t>> out_due_;
   std::function<void(TimeUs)> after_advance_;
+  physics::ThreadedPlant* threaded_ = nullptr;  // the bus's plant when it is one (MuJoCo)
+  TimeUs last_host_us_ = 0;                     // virtual time of the last host bytes
   TimeUs armed_for_ = kNever;
   TimeUs last_late_log_us_ = -1'000'000'000;
   bool catching_up_ = false;

@@ -66,6 +66,11 @@ void ThreadedPlant::wait_idle() const {
 
 void ThreadedPlant::step() {
   wait_idle();
+  if (inline_) {
+    ++steps_started_;
+    inner_->step();
+    return;
+  }
   {
     std::lock_guard lock(mutex_);
     busy_.store(true, std::memory_order_relaxed);

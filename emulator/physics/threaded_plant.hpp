@@ -15,6 +15,12 @@
 // unit test checks it). joint_count() and period_us() are fixed at
 // construction and never wait.
 //
+// Inline mode (set_inline): step() runs the inner step on the caller's thread
+// instead, after the step in flight. Same calls in the same order, so the same
+// results; it saves the hand-off to the worker and back (two wake-ups a period),
+// which is most of an idle bus's cost beyond the step itself. The daemon steps
+// inline while no host is talking and on the worker while one is.
+//
 // One thread (the bus's) calls this object; the worker only ever runs the
 // inner step(). An exception thrown by the inner step (a MuJoCo fatal error)
 // is rethrown by the next call that waits for it.
@@ -62,8 +68,11 @@ class ThreadedPlant final : public Plant {
   Plant& inner();
   /// Blocks until no step is in flight; rethrows what that step threw.
   void wait_idle() const;
-  /// Steps started so far (each one ran on the worker).
+  /// Steps started so far (on the worker or inline).
   std::uint64_t steps_started() const { return steps_started_; }
+  /// true: step() runs the inner step on the caller's thread; false (the default): on the worker.
+  void set_inline(bool on) { inline_ = on; }
+  bool is_inline() const { return inline_; }
 
  private:
   void run();
@@ -79,6 +88,7 @@ class ThreadedPlant final : public Plant {
   bool stop_ = false;              ///< under mutex_: the worker should exit
   mutable std::exception_ptr error_;  ///< what the last step threw; written before busy_ clears
   std::uint64_t steps_started_ = 0;
+  bool inline_ = false;  ///< only the caller's thread reads or writes it
   std::thread worker_;
 };
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "emulator/bus/kinematic_plant.hpp"
+#include "emulator/physics/threaded_plant.hpp"
 #include "emulator/servo/eeprom_store.hpp"
 
 using namespace lss;
@@ -89,4 +90,27 @@ TEST(Driver, CountsThePhysicsPeriodsItRunsLate) {
   EXPECT_GE(late, 3u);
   EXPECT_LE(late, static_cast<std::uint64_t>((clock_after - 1'000) / 1'000 - 95));
   EXPECT_GT(ran, late) << "the periods of the last millisecond are on time";
+}
+
+TEST(Driver, AMujocoBusStepsOnTheIoThreadWhileTheHostIsQuiet) {
+  bus::BusConfig cfg;
+  cfg.boot_delay_us = 0;
+  cfg.servos.push_back({0, "LSS-ST1", 0});
+  servo::MemoryEepromStore store;
+  auto plant = std::make_unique<physics::ThreadedPlant>(std::make_unique<bus::KinematicPlant>(1));
+  physics::ThreadedPlant* threaded = plant.get();
+  bus::Bus bus(cfg, std::move(plant), store, 0);
+  io::asio::io_context io;
+  daemon::BusDriver driver(io, bus, daemon::BusDriver::Clock::now(),
+                           std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>()));
+  // The clock says 200 ms have passed and nobody has talked: the first wake-up
+  // runs them and moves the steps to the I/O thread.
+  driver.start(daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200));
+  EXPECT_TRUE(threaded->is_inline());
+  EXPECT_EQ(driver.stats().steps_moved_inline, 1u);
+  const std::string q = "#0QD\r";
+  driver.host_input(std::span(reinterpret_cast<const std::uint8_t*>(q.data()), q.size()), cfg.baud);
+  EXPECT_FALSE(threaded->is_inline()) << "a host is talking: the steps go back to the physics thread";
+  EXPECT_EQ(driver.stats().steps_moved_to_worker, 1u);
+  EXPECT_GT(threaded->steps_started(), 150u);
 }

@@ -176,12 +176,29 @@ void drive(Plant& p, int step) {
   p.step();
 }
 
+TEST(ThreadedPlant, InlineStepsRunOnTheCallersThreadAtOnce) {
+  auto inner = std::make_unique<GatedPlant>();
+  GatedPlant* g = inner.get();
+  ThreadedPlant plant(std::move(inner));
+  plant.set_inline(true);
+  plant.command(0, DriveCommand{.duty = 0.5});
+  plant.step();
+  EXPECT_EQ(g->steps_done.load(), 1) << "done when step() returns";
+  EXPECT_EQ(plant.reading(0).position_rad, 0.5);
+  plant.set_inline(false);
+  plant.step();
+  plant.wait_idle();
+  EXPECT_EQ(g->steps_done.load(), 2);
+  EXPECT_EQ(plant.steps_started(), 2u);
+}
+
 TEST(ThreadedPlant, AMujocoPlantBehindItGivesBitIdenticalReadings) {
   test::WarningGuard guard;
   MujocoPlant direct(six_servos());
   ThreadedPlant threaded(std::make_unique<MujocoPlant>(six_servos()));
   double peak_speed = 0.0;
   for (int step = 0; step < 2000; ++step) {
+    threaded.set_inline(step % 250 >= 125);  // steps move between the worker and the caller, as in the daemon
     peak_speed = std::max(peak_speed, std::abs(direct.reading(0).velocity_rad_s));
     drive(direct, step);
     drive(threaded, step);
