@@ -80,7 +80,12 @@ void Bus::Impl::reapply(const std::vector<std::size_t>& affected) {
 
 void Bus::Impl::emit_noise(FaultRec& f) {
   // The rate is in virtual time (bytes per second of the wall clock, also under fast timing).
-  const Ticks interval = std::max<Ticks>(1, ticks(1'000'000) / f.active.spec.bytes_per_s);
+  // One source sends one byte at a time: at the host's present baud a byte lasts
+  // 10 bits, so a host at a lower baud than the bus's limits it further (the
+  // fault's limit is the bus baud's capacity). Overlapping bytes of one source
+  // would also cost a collision check each against every other byte in flight.
+  const Ticks interval =
+      std::max({Ticks{1}, ticks(1'000'000) / f.active.spec.bytes_per_s, wire_ticks(1, host_baud)});
   f.next_noise += interval;
   if (!rng.chance(f.active.spec.probability)) return;
   Tx tx;

@@ -487,6 +487,22 @@ TEST(Faults, NoiseReachesTheHostAtItsRate) {
   EXPECT_EQ(r.out.size(), 100u);
 }
 
+TEST(Faults, NoiseSendsOneByteAtATimeAtTheHostsBaud) {
+  // Found by fuzz_bus: at the bus's capacity (11520 B/s at 115200) but with
+  // the host at 9600 (1.04 ms a byte), bytes of one noise fault overlapped
+  // each other: hundreds in flight, each checked against all the others.
+  Rig r({5});
+  r.send("x", 0, 9600);  // the host's present baud
+  bus::FaultSpec s;
+  s.kind = bus::FaultKind::Noise;
+  s.bytes_per_s = 11'520;
+  r.bus->add_fault(s, 10'000);
+  r.bus->advance_to(1'010'000);
+  EXPECT_LE(r.bus->counters().noise_bytes, 961u) << "at most 960 bytes a second at 9600";
+  EXPECT_GE(r.bus->counters().noise_bytes, 950u);
+  EXPECT_EQ(r.bus->counters().collisions, 0u) << "one source does not collide with itself";
+}
+
 TEST(Faults, DuplicateIdMakesRepliesCollide) {
   Rig r({5, 6});
   bus::FaultSpec s;
