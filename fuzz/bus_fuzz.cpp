@@ -94,7 +94,10 @@ void add_fault(bus::Bus& b, fuzz::Input& in, TimeUs now, Run& run) {
   if (in.byte() & 1) f.duration_us = static_cast<TimeUs>(in.u16()) * 100;
   f.bit_flips = 1 + in.byte() % 70;  // beyond the limit now and then: refused
   f.delay_ms = in.byte() % 300;
-  f.bytes_per_s = static_cast<std::int32_t>(in.u16());
+  // Noise up to 4000 B/s: plenty of collisions with replies; refused at low bauds
+  // (9600: 960 B/s) and at 0. Up to 92160 B/s (921600) a run cost up to 75 ms
+  // without sanitizers, 1.5 s under them, and the fuzzer kept choosing those.
+  f.bytes_per_s = static_cast<std::int32_t>(in.u16() % 4000);
   f.torque_mnm = static_cast<std::int16_t>(in.u16()) * 4;
   f.watts = in.byte() * 5.0;
   f.offset_ddeg = static_cast<std::int16_t>(in.u16());
