@@ -106,6 +106,9 @@ TEST(Driver, AMujocoBusStepsOnTheIoThreadWhileTheHostIsQuiet) {
   // The clock says 200 ms have passed and nobody has talked: the first wake-up
   // runs them and moves the steps to the I/O thread.
   driver.start(daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200));
+  // A slow machine yields to I/O while catching up: the rest is a posted handler, run here.
+  for (int i = 0; i < 1000 && io.poll() != 0; ++i) {
+  }
   EXPECT_TRUE(threaded->is_inline());
   EXPECT_EQ(driver.stats().steps_moved_inline, 1u);
   const std::string q = "#0QD\r";
