@@ -101,8 +101,11 @@ class WireFaults(unittest.TestCase):
         wait_until(lambda: self.d.value(1, "QLED") == 2, 1.0, what="LED 2")
         fid = self.d.add_fault(kind="silent", servo=1)
         self.assertIsNone(self.d.query("#1QID\r", self.SILENCE_S)[1])
+        unheard = self.counters()["frames_unheard"]
         self.d.send("#1LED5\r")
-        self.d.read_for(0.05)
+        # The pty and the control port are two paths: wait until the frame was on the bus
+        # (the silent servo missed it) before the fault goes, or a loaded machine reorders them.
+        wait_until(lambda: self.counters()["frames_unheard"] > unheard, 2.0, what="the LED5 frame missed")
         self.d.remove_fault(fid)
         self.assertEqual(self.d.value(1, "QLED", self.ANSWER_S), 2)  # the LED5 never reached it
         self.assertEqual(self.d.servo(1)["led"], 2)
