@@ -23,6 +23,20 @@ def pct(values, p):
     return s[min(len(s) - 1, int(round(p / 100.0 * (len(s) - 1))))]
 
 
+def read_ready(proc, log_path, timeout_s):
+    """The READY line's JSON of a daemon started with stdout=PIPE; raises with its log if it exits first."""
+    line = b""
+    while not line.endswith(b"\n"):
+        r, _, _ = select.select([proc.stdout], [], [], timeout_s)
+        if not r:
+            raise RuntimeError("no READY")
+        b = os.read(proc.stdout.fileno(), 1)
+        if not b:
+            raise RuntimeError("exited: " + open(log_path).read())
+        line += b
+    return json.loads(line.decode().split(" ", 1)[1])
+
+
 class Emu:
     def __init__(self, binary, *args):
         self.dir = tempfile.mkdtemp(prefix="lss-bench-")
@@ -31,17 +45,8 @@ class Emu:
         cmd += list(args)
         self.t_exec = time.monotonic()
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=open(os.path.join(self.dir, "log"), "wb"))
-        line = b""
-        while not line.endswith(b"\n"):
-            r, _, _ = select.select([self.proc.stdout], [], [], 30)
-            if not r:
-                raise RuntimeError("no READY")
-            b = os.read(self.proc.stdout.fileno(), 1)
-            if not b:
-                raise RuntimeError("exited: " + open(os.path.join(self.dir, "log")).read())
-            line += b
+        self.ready = read_ready(self.proc, os.path.join(self.dir, "log"), 30)
         self.t_ready = time.monotonic()
-        self.ready = json.loads(line.decode().split(" ", 1)[1])
 
     def get(self, path):
         with urllib.request.urlopen(self.ready["control"] + path, timeout=10) as r:

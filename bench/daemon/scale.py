@@ -14,7 +14,6 @@ import argparse
 import json
 import os
 import re
-import select
 import shutil
 import signal
 import subprocess
@@ -24,7 +23,7 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import bare_step_cpu  # noqa: E402
+from bench_daemon import bare_step_cpu, read_ready  # noqa: E402
 
 BEHIND = "behind real time"
 
@@ -60,17 +59,8 @@ def main():
         log_path = os.path.join(work, "log")
         t0 = time.monotonic()
         p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"))
-        line = b""
-        while not line.endswith(b"\n"):
-            r, _, _ = select.select([p.stdout], [], [], 60)
-            if not r:
-                raise RuntimeError("no READY")
-            b = os.read(p.stdout.fileno(), 1)
-            if not b:
-                raise RuntimeError("exited: " + open(log_path).read())
-            line += b
+        ready = read_ready(p, log_path, 60)
         ready_ms = (time.monotonic() - t0) * 1000
-        ready = json.loads(line.decode().split(" ", 1)[1])
         c0, w0 = cpu_s(p.pid), time.monotonic()
         time.sleep(a.seconds)
         c1, w1 = cpu_s(p.pid), time.monotonic()

@@ -17,7 +17,6 @@ import argparse
 import json
 import os
 import re
-import select
 import shutil
 import signal
 import subprocess
@@ -28,6 +27,9 @@ import urllib.request
 
 import serial
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "daemon"))
+from bench_daemon import read_ready  # noqa: E402
+
 
 def run(binary, seconds, extra):
     work = tempfile.mkdtemp(prefix="lss-bench-sniff-")
@@ -37,16 +39,7 @@ def run(binary, seconds, extra):
     args += [a.replace("WORK", work) for a in extra]
     log = open(os.path.join(work, "log"), "wb")
     p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=log)
-    line = b""
-    while not line.endswith(b"\n"):
-        r, _, _ = select.select([p.stdout], [], [], 60)
-        if not r:
-            raise RuntimeError("no READY")
-        b = os.read(p.stdout.fileno(), 1)
-        if not b:
-            raise RuntimeError("exited: " + open(os.path.join(work, "log")).read())
-        line += b
-    ready = json.loads(line.decode().split(" ", 1)[1])
+    ready = read_ready(p, os.path.join(work, "log"), 60)
     port = serial.Serial(tty, 921600, timeout=0.05)
     time.sleep(0.6)
     while True:  # booted
