@@ -93,6 +93,11 @@ def main():
               "(after / before %.3f)" % ("full-speed host at 921600" if a.host else "251 servos idle", a.windows,
                                          statistics.median(ratio["before"]), statistics.median(ratio["after"]),
                                          statistics.median(x / y for x, y in zip(ratio["after"], ratio["before"]))))
+        for k, e in emus.items():  # since start: dominated by the windows' round trips
+            rt = e.get("/v1/bus")["real_time"]
+            late = rt["reply_byte_late_us"]
+            print("%s: driver wake-ups %d; reply-byte lateness p50 / p90 / p99 %d / %d / %d us; late ticks %d"
+                  % (k, rt["wakeups"], late["p50"], late["p90"], late["p99"], rt["late_ticks"]))
     finally:
         for e in emus.values():
             e.stop()

@@ -248,6 +248,12 @@ class Bus {
   /// Physics makes this at most one period away while any servo is powered.
   TimeUs next_event_us() const;
 
+  /// A lower bound of when the next byte may leave for the host without new
+  /// input, or kNever; at or after next_event_us(). Events before it (host
+  /// bytes arriving, physics periods, servo timers) change state only, so a
+  /// real-time driver may run them a little late without any byte leaving late.
+  TimeUs next_output_us() const;
+
   /// No host byte is in flight and no reply (or noise byte) is queued or being sent.
   bool wire_idle() const;
 

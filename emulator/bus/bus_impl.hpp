@@ -285,10 +285,15 @@ struct Bus::Impl {
   /// Keeps the earliest of n and (at, ev, index); ties go to the earlier Ev, then the lower index.
   static void consider(Next& n, Ticks at, Ev ev, std::size_t index);
   Ticks servo_deadline(std::size_t i) const;
+  /// The earliest servo timer (recomputed after servos_changed()).
+  Ticks earliest_servo() const;
   Next next_event() const;
+  /// Earliest time a byte may leave for the host without new input (see Bus::next_output_us).
+  Ticks next_output() const;
   void run_physics();
   void advance_to(TimeUs now_us_target);
   TimeUs next_event_us() const;
+  TimeUs next_output_us() const;
 };
 
 }  // namespace lss::bus

@@ -17,13 +17,7 @@ Ticks Bus::Impl::servo_deadline(std::size_t i) const {
   return ticks(std::max(d, slots[i].last_tick_us + 1));
 }
 
-Bus::Impl::Next Bus::Impl::next_event() const {
-  Next n;
-  for (std::size_t i = 0; i < faults.size(); ++i) {
-    if (faults[i].active.expires_us) consider(n, ticks(*faults[i].active.expires_us), Ev::Expiry, i);
-    if (faults[i].next_noise != kNeverTicks) consider(n, faults[i].next_noise, Ev::Noise, i);
-  }
-  if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
+Bus::Impl::Ticks Bus::Impl::earliest_servo() const {
   if (servo_deadlines_dirty) {
     earliest_servo_deadline = kNeverTicks;
     for (std::size_t i = 0; i < slots.size(); ++i) {
@@ -32,10 +26,42 @@ Bus::Impl::Next Bus::Impl::next_event() const {
     }
     servo_deadlines_dirty = false;
   }
-  if (earliest_servo_deadline != kNeverTicks) consider(n, earliest_servo_deadline, Ev::Tick, earliest_servo_slot);
+  return earliest_servo_deadline;
+}
+
+Bus::Impl::Next Bus::Impl::next_event() const {
+  Next n;
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    if (faults[i].active.expires_us) consider(n, ticks(*faults[i].active.expires_us), Ev::Expiry, i);
+    if (faults[i].next_noise != kNeverTicks) consider(n, faults[i].next_noise, Ev::Noise, i);
+  }
+  if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
+  if (const Ticks d = earliest_servo(); d != kNeverTicks) consider(n, d, Ev::Tick, earliest_servo_slot);
   if (any_powered()) consider(n, next_physics, Ev::Physics, 0);
   for (std::size_t i = 0; i < line.size(); ++i) consider(n, line[i].next_end(), Ev::TxByte, i);
   return n;
+}
+
+Bus::Impl::Ticks Bus::Impl::next_output() const {
+  // Only a byte finishing on the line (finish_byte) reaches the host. Every
+  // other event can put a transmission on the line, whose first byte ends
+  // after it; a host byte only through a servo's reply, which starts a
+  // firmware latency after the frame's last byte at the earliest (delay
+  // faults only add to it). A physics period never transmits.
+  Ticks at = kNeverTicks;
+  for (const Tx& t : line) at = std::min(at, t.next_end());
+  if (!host_rx.empty()) at = std::min(at, host_rx.front().at + config.reply_latency_us * kTicksPerWireUs);
+  at = std::min(at, earliest_servo());
+  for (const auto& f : faults) {
+    if (f.active.expires_us) at = std::min(at, ticks(*f.active.expires_us));
+    at = std::min(at, f.next_noise);
+  }
+  return at;
+}
+
+TimeUs Bus::Impl::next_output_us() const {
+  const Ticks at = next_output();
+  return at == kNeverTicks ? kNever : us(at);
 }
 
 void Bus::Impl::run_physics() {

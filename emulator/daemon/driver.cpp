@@ -1,5 +1,5 @@
 // Real-time driver: steady clock → virtual time, one timer per bus armed at
-// bus.next_event_us(), bounded catch-up, re-sync when far behind.
+// next_wake_us(), bounded catch-up, re-sync when far behind.
 #include "emulator/daemon/driver.hpp"
 
 #include <algorithm>
@@ -70,8 +70,15 @@ TimeUs BusDriver::resync_if_far_behind() {
   return target;
 }
 
+TimeUs BusDriver::deferral_us() const {
+  if (bus_.config().timing != bus::Timing::Real) return 0;
+  return threaded_ && threaded_->is_inline() ? limits_.quiet_defer_us : limits_.defer_us;
+}
+
 void BusDriver::advance(TimeUs to, TimeUs clock) {
-  const TimeUs late_before = clock - limits_.late_tick_us;  // periods due before this run late
+  // Periods due before this run late: more than late_tick_us after the time
+  // the driver meant to run them (their due time plus the deferral).
+  const TimeUs late_before = clock - limits_.late_tick_us - deferral_us();
   if (bus_.now_us() < late_before) {
     const std::uint64_t ticks = bus_.counters().physics_ticks;
     bus_.advance_to(std::min(to, late_before - 1));
@@ -151,9 +158,17 @@ void BusDriver::steps_inline_when_quiet() {
   ++stats_.steps_moved_inline;
 }
 
+TimeUs BusDriver::next_wake_us() const {
+  const TimeUs next = bus_.next_event_us();
+  if (next == kNever || bus_.config().timing != bus::Timing::Real) return next;
+  const TimeUs output = bus_.next_output_us();
+  const TimeUs held = output == kNever ? kNever : output + limits_.output_hold_us;
+  return std::max(next, std::min(next + deferral_us(), held));
+}
+
 void BusDriver::arm() {
   if (stopped_ || catching_up_) return;
-  TimeUs next = bus_.next_event_us();
+  TimeUs next = next_wake_us();
   if (next == kNever) {
     timer_.cancel();
     armed_for_ = kNever;

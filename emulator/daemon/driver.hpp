@@ -1,6 +1,8 @@
 // The real-time driver of one bus: maps the steady clock onto the bus's virtual
-// time and wakes up exactly when the bus next has something to do (a byte
-// finishing on the wire, a physics period, a servo timer). Late wake-ups catch
+// time and wakes up when the bus next has something to do (a byte finishing on
+// the wire, a physics period, a servo timer); under real timing a little later
+// where nobody can tell, so that one wake-up serves several events (the
+// output hold and the deferral of DriverLimits). Late wake-ups catch
 // up in bounded slices so endpoints stay served; when the bus falls far behind
 // real time (an overloaded machine) the driver re-syncs: it forgets the lost
 // time, logs a warning and carries on, as MuJoCo's simulate loop does.
@@ -38,14 +40,35 @@ struct DriverLimits {
   /// replies over without a timer wake-up per microsecond of it. Bounded, so
   /// motion and physics stay on the wall clock to within this.
   TimeUs fast_lookahead_us = 1'000;
-  /// A physics period that runs more than this after its wall-clock due time
-  /// is counted late (DriverStats::late_ticks): it missed its 1 ms slot.
+  /// A physics period that runs more than this after the time the driver
+  /// meant to run it (its wall-clock due time plus the deferral below) is
+  /// counted late (DriverStats::late_ticks): it missed its 1 ms slot.
   TimeUs late_tick_us = 1'000;
   /// A MuJoCo bus (ThreadedPlant) steps on the I/O thread once the host has
   /// been quiet this long and the wire is idle, and on its physics thread
   /// again from the next host byte on: no hand-off while nobody talks (the
   /// idle cost), no step holding a reply byte while somebody does.
   TimeUs inline_physics_after_quiet_us = 100'000;
+  /// Real timing: a reply byte may be handed over up to this long after it
+  /// finished on the modelled wire, so that the bytes finishing within it go
+  /// out in one write and one wake-up (at 921600 a byte lasts 10.9 µs: a
+  /// wake-up per byte costs more CPU than the rest of a round trip). At
+  /// 115200 and below a byte lasts longer than this and each leaves on time.
+  /// 0: every byte at its own time.
+  TimeUs output_hold_us = 50;
+  /// Real timing: an event that sends no byte before Bus::next_output_us (a
+  /// host byte arriving, a physics period, a servo timer) may run up to this
+  /// long after its due time, together with the next byte that does leave.
+  /// Below late_tick_us, so no physics period runs late because of it.
+  TimeUs defer_us = 200;
+  /// The same while the host is quiet and a MuJoCo bus steps on the I/O
+  /// thread (inline_physics_after_quiet_us): the physics periods then run
+  /// two or three at a time, so a quiet bus wakes up a few hundred times a
+  /// second instead of a thousand, with its caches warm for the later steps.
+  /// Nobody sees it: a host byte, a control call or a byte due to leave
+  /// first catches the bus up to the clock. The cost is the first reply after
+  /// a quiet spell: the catch-up (up to this many periods) runs before it.
+  TimeUs quiet_defer_us = 1'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
@@ -55,7 +78,7 @@ struct DriverStats {
   TimeUs lost_us = 0;          ///< virtual time given up by re-syncs
   TimeUs max_lag_us = 0;       ///< worst lag seen at a wake-up
   /// Physics periods run more than DriverLimits::late_tick_us after their
-  /// wall-clock due time (of BusCounters::physics_ticks; periods a re-sync
+  /// wall-clock due time plus the deferral (of BusCounters::physics_ticks; periods a re-sync
   /// gives up are in lost_us instead).
   std::uint64_t late_ticks = 0;
   /// Times the physics steps moved to the I/O thread (host quiet) and back (host talking).
@@ -93,6 +116,11 @@ class BusDriver {
   /// Re-arms the wake-up after an outside change of the bus.
   void reschedule();
 
+  /// The virtual time of the next wake-up: the bus's next event, or under
+  /// real timing up to DriverLimits::defer_us later, when no byte can leave
+  /// before then but output_hold_us (kNever: nothing to wait for).
+  TimeUs next_wake_us() const;
+
   const DriverStats& stats() const { return stats_; }
   /// Called after every wake-up with the virtual time the bus reached (log hooks).
   void set_after_advance(std::function<void(TimeUs)> fn) { after_advance_ = std::move(fn); }
@@ -107,6 +135,8 @@ class BusDriver {
   void advance(TimeUs to, TimeUs clock);
   void flush();
   void arm();
+  /// How long an event that sends no byte may wait (Real timing; see DriverLimits).
+  TimeUs deferral_us() const;
   /// Moves a ThreadedPlant's steps to the I/O thread when the host has been quiet (see DriverLimits).
   void steps_inline_when_quiet();
 

@@ -349,6 +349,7 @@ class Runner {
   std::string run() {
     for (const auto& st : t_.steps) {
       std::string err = step(st);
+      if (err.empty()) err = bound_error_;
       if (!err.empty()) {
         std::ostringstream o;
         o << t_.file.filename().string() << ":" << st.line << ": " << err;
@@ -357,6 +358,7 @@ class Runner {
     }
     const TimeUs end = std::max({now_, cursor_, window_end_}) + kTailUs;
     advance(end);
+    if (!bound_error_.empty()) return t_.file.filename().string() + ": " + bound_error_;
     if (!check_) return "";
     if (pending() > 0)
       return t_.file.filename().string() + ": unexpected output after the last step: " + describe_pending();
@@ -389,8 +391,19 @@ class Runner {
 
   void advance(TimeUs t) {
     if (t <= now_) return;
-    bus_->advance_to(t);
+    advance_bus(t);
     now_ = t;
+  }
+
+  /// bus.advance_to(t), checking the bus's promise that no byte leaves before
+  /// next_output_us() (what the real-time driver relies on to sleep past events).
+  void advance_bus(TimeUs t) {
+    const TimeUs bound = bus_->next_output_us();
+    const std::size_t before = out_.size();
+    bus_->advance_to(t);
+    for (std::size_t i = before; i < out_.size() && bound_error_.empty(); ++i)
+      if (out_[i].at < bound)
+        bound_error_ = "a byte left at " + fmt_time(out_[i].at) + ", before next_output_us() " + fmt_time(bound);
   }
 
   /// Runs until n bytes are pending or the deadline passes.
@@ -437,7 +450,7 @@ class Runner {
       case K::Send:
         bus_->host_write(std::span(reinterpret_cast<const std::uint8_t*>(st.text.data()), st.text.size()), cursor_,
                          host_baud_);
-        bus_->advance_to(cursor_);  // what is due at this very instant (Fast timing)
+        advance_bus(cursor_);  // what is due at this very instant (Fast timing)
         return "";
       case K::Baud:
         host_baud_ = static_cast<std::uint32_t>(st.number);
@@ -550,6 +563,7 @@ class Runner {
   std::unique_ptr<bus::Bus> bus_;
   std::vector<OutByte> out_;
   std::size_t consumed_ = 0;
+  std::string bound_error_;  // the first byte that left before the bus's next_output_us()
   TimeUs now_ = 0;
   TimeUs cursor_ = 0;
   std::uint32_t host_baud_;

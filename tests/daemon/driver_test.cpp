@@ -7,6 +7,7 @@
 #include <spdlog/sinks/null_sink.h>
 
 #include <string>
+#include <vector>
 
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/physics/threaded_plant.hpp"
@@ -71,6 +72,41 @@ TEST(Driver, RealTimingKeepsTheWireOnTheClock) {
   // its reply starts 150 µs later.
   EXPECT_EQ(r.out, "");
   EXPECT_FALSE(r.bus->wire_idle());
+}
+
+TEST(Driver, RealTimingHandsOverAReplysBytesInFewWakeUpsAndNoneLaterThanTheHold) {
+  // The driver's schedule played in virtual time: wake at next_wake_us(), run
+  // the bus to it, and see when each reply byte left against when it finished.
+  struct ReplyBytes : bus::BusObserver {
+    bus::EventMask events() const override { return bus::kByteEvents; }
+    void on_bytes(bus::Direction dir, std::span<const std::uint8_t> bytes, TimeUs at_us) override {
+      if (dir == bus::Direction::ServosToHost) finished.insert(finished.end(), bytes.size(), at_us);
+    }
+    std::vector<TimeUs> finished;
+  } replies;
+  Rig r(bus::Timing::Real);
+  r.bus->add_observer(&replies);
+  const daemon::DriverLimits limits;
+  r.write("#0QD0QC0QS0\r");  // 12 host bytes, then three replies (19 bytes) in a row: 31 wire events
+  int wakes = 0;
+  std::size_t seen = 0;
+  while (!r.bus->wire_idle()) {
+    const TimeUs wake = r.driver->next_wake_us(), next = r.bus->next_event_us();
+    ASSERT_GE(wake, next);
+    ASSERT_LE(wake, next + limits.defer_us) << "no event runs later than the deferral";
+    r.bus->advance_to(wake);
+    ++wakes;
+    for (; seen < replies.finished.size(); ++seen)
+      EXPECT_LE(wake - replies.finished[seen], limits.output_hold_us) << "byte " << seen << " held too long";
+  }
+  EXPECT_EQ(replies.finished.size(), 19u);
+  EXPECT_LE(wakes, 5) << "one wake-up per event would be 31";
+}
+
+TEST(Driver, FastTimingWakesAtTheNextEvent) {
+  Rig r(bus::Timing::Fast);
+  r.write("#0QD\r");
+  EXPECT_EQ(r.driver->next_wake_us(), r.bus->next_event_us());
 }
 
 TEST(Driver, CountsThePhysicsPeriodsItRunsLate) {
