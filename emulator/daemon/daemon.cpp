@@ -61,6 +61,11 @@ class InitialValuesStore final : public servo::EepromStore {
   std::map<std::uint32_t, servo::EepromImage> initial_;
 };
 
+/// How often the servos' bauds are compared with the host's while it stays at
+/// one baud (at once when it changes). Comparing all 251 on every read cost 3 %
+/// of a busy daemon's CPU; a servo that changed its baud is reported this late.
+constexpr TimeUs kBaudCheckEveryUs = 500'000;
+
 /// One bus and everything around it.
 struct BusRuntime {
   BusOptions options;
@@ -77,6 +82,8 @@ struct BusRuntime {
   std::unique_ptr<observe::SniffFile> sniff_file;  ///< --sniff
   std::unique_ptr<observe::TraceRecorder> trace;   ///< --trace
   std::set<std::pair<std::uint32_t, std::uint32_t>> baud_warned;  // (host, servo)
+  std::uint32_t baud_checked = 0;                                 // the host baud check_baud last looked at
+  TimeUs baud_checked_us = -kBaudCheckEveryUs;                     // and when (bus time)
   observe::RecordedBus recorded;  ///< --record: the EEPROMs (and MJCF) the bus started from
 };
 
@@ -338,8 +345,12 @@ class Daemon final : public App {
   }
 
   void check_baud(BusRuntime& rt, std::uint32_t host_baud) {
-    for (std::size_t slot = 0; slot < rt.bus->servo_count(); ++slot) {
-      const auto& s = rt.bus->servo(slot);
+    const bus::Bus& bus = *rt.bus;  // read only: the servos' timers stay as they are
+    if (host_baud == rt.baud_checked && bus.now_us() - rt.baud_checked_us < kBaudCheckEveryUs) return;
+    rt.baud_checked = host_baud;
+    rt.baud_checked_us = bus.now_us();
+    for (std::size_t slot = 0; slot < bus.servo_count(); ++slot) {
+      const auto& s = bus.servo(slot);
       std::uint32_t sb = s.session_baud();
       if (sb == host_baud || s.power_state() == servo::PowerState::Off) continue;
       if (rt.baud_warned.insert({host_baud, sb}).second)
