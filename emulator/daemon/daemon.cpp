@@ -429,11 +429,16 @@ class Daemon final : public App {
     if (stopping_) return;
     stopping_ = true;
     for (auto& fn : shutdown_hooks_) fn();
+    // Every bus stops at once, each with what is due sent: closing a pty takes
+    // the kernel 5-20 ms here, and a bus still running behind the closes of
+    // the others' would fall behind real time for nothing.
+    for (auto& b : buses_) {
+      b->driver->sync();
+      b->driver->stop();
+    }
     for (auto& b : buses_) {
       if (b->tcp) b->tcp->close();
       if (b->rfc2217) b->rfc2217->close();
-      b->driver->sync();  // what is due goes out before the endpoints close
-      b->driver->stop();
       if (b->pty) b->pty->close();
       const DriverStats& st = b->driver->stats();
       const LatenessHistogram& late = st.reply_byte_late;
