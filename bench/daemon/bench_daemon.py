@@ -53,9 +53,7 @@ class Emu:
             return json.loads(r.read().decode())
 
     def cpu_s(self):
-        with open("/proc/%d/stat" % self.proc.pid) as f:
-            parts = f.read().rsplit(")", 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+        return proc_cpu_s(self.proc.pid)
 
     def rss_kb(self):
         with open("/proc/%d/status" % self.proc.pid) as f:
@@ -117,12 +115,22 @@ def echo_baseline(n):
     return rtts
 
 
+def proc_cpu_s(pid):
+    """utime + stime of a process, in seconds."""
+    with open("/proc/%d/stat" % pid) as f:
+        parts = f.read().rsplit(")", 1)[1].split()
+    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+
+
 class PacedEcho:
     """The ideal paced echo (bench/daemon/paced_echo.cpp): the real-timing baseline."""
 
-    def __init__(self, binary):
-        self.proc = subprocess.Popen([binary], stdout=subprocess.PIPE)
+    def __init__(self, binary, *args):
+        self.proc = subprocess.Popen([binary] + [str(a) for a in args], stdout=subprocess.PIPE)
         self.pty = self.proc.stdout.readline().decode().strip()
+
+    def cpu_s(self):
+        return proc_cpu_s(self.proc.pid)
 
     def stop(self):
         """Stops it; returns its own record of how late its writes were: {"p50": .., "p90": .., ...} in us."""

@@ -7,10 +7,14 @@ builds see the same moments of a shared machine; the medians are printed.
 
 With --host, each window instead drives one daemon at a time with a full-speed host loop
 (#<id>QD to every ID in turn at 921600, each as soon as the reply arrived), alternating
-which goes first; its CPU over the window is compared as above.
+which goes first; its CPU over the window is compared as above. With --paced-echo, the
+same loop also drives the ideal paced echo (bench/daemon/paced_echo.cpp, writing as the
+daemon's driver does: 921600, 150 us latency, 50 us output hold): a program that does
+nothing but pace these replies through a pty, the floor of any emulator's cost there.
 
     /usr/bin/python3 bench/daemon/cost_vs.py --before OLD/lss-emu --after NEW/lss-emu \\
-        --physics-bench BUILD/bench/physics/lss_bench_physics [--windows 5] [--seconds 2] [--host]
+        --physics-bench BUILD/bench/physics/lss_bench_physics [--windows 5] [--seconds 2] \\
+        [--host [--paced-echo BUILD/bench/daemon/lss_bench_paced_echo]]
 """
 
 import argparse
@@ -23,7 +27,7 @@ import time
 import serial
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import Emu, bare_step_cpu  # noqa: E402
+from bench_daemon import Emu, PacedEcho, bare_step_cpu  # noqa: E402
 
 BUS = ["--servos", "0-250", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0"]
 
@@ -58,11 +62,16 @@ def main():
     ap.add_argument("--windows", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--host", action="store_true")
+    ap.add_argument("--paced-echo", help="with --host: also drive this ideal paced echo")
+    ap.add_argument("--hold-us", type=int, default=50, help="the paced echo's output hold (DriverLimits)")
     a = ap.parse_args()
 
     emus = {"before": Emu(a.before, *BUS), "after": Emu(a.after, *BUS)}
+    echo = PacedEcho(a.paced_echo, 921600, 150, a.hold_us) if a.host and a.paced_echo else None
+    echo_cpu = []
     try:
         ports = {k: booted(e) for k, e in emus.items()}
+        echo_port = serial.Serial(echo.pty, 921600, timeout=0.05) if echo else None
         mjcf = os.path.join(emus["after"].dir, "bus.xml")
         subprocess.run([a.after, "--pty", emus["after"].pty + ".w", "--write-mjcf", mjcf] + BUS, check=True)
         ratio = {"before": [], "after": []}
@@ -74,6 +83,10 @@ def main():
                 for k in order:
                     cpu[k], t = host_window(emus[k], ports[k], a.seconds)
                     trips[k].append(t)
+                if echo:
+                    c, t = host_window(echo, echo_port, a.seconds)
+                    echo_cpu.append(c)
+                    print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
             else:
                 c0 = {k: e.cpu_s() for k, e in emus.items()}
                 t0 = time.monotonic()
@@ -93,6 +106,10 @@ def main():
               "(after / before %.3f)" % ("full-speed host at 921600" if a.host else "251 servos idle", a.windows,
                                          statistics.median(ratio["before"]), statistics.median(ratio["after"]),
                                          statistics.median(x / y for x, y in zip(ratio["after"], ratio["before"]))))
+        if echo_cpu:
+            e = statistics.median(echo_cpu)
+            print("paced echo, median %.1f %% of a core; bare mj_step + paced echo: the floor of an emulator "
+                  "serving this host in real time" % (e * 100))
         for k, e in emus.items():  # since start: dominated by the windows' round trips
             rt = e.get("/v1/bus")["real_time"]
             late = rt["reply_byte_late_us"]
@@ -101,6 +118,11 @@ def main():
     finally:
         for e in emus.values():
             e.stop()
+        if echo:
+            late = echo.stop()
+            if late:
+                print("paced echo: write lateness p50 / p90 / p99 %d / %d / %d us" % (late["p50"], late["p90"],
+                                                                                   late["p99"]))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,10 @@
 // It also records how late each of its own writes was against the modelled
 // time (the same figure lss-emu reports in GET /v1/bus real_time) and prints
 // "late_us count=N p50=A p90=B p99=C max=D" on stdout when sent SIGTERM.
-//   lss_bench_paced_echo [BAUD [LATENCY_US]]     (defaults 115200 150)
+// With HOLD_US it writes as lss-emu's driver does (DriverLimits::output_hold_us):
+// it sleeps until HOLD_US after the first unwritten byte has finished and
+// writes every byte finished by then in one write.
+//   lss_bench_paced_echo [BAUD [LATENCY_US [HOLD_US]]]     (defaults 115200 150 0)
 #include <pty.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -57,8 +60,9 @@ void sleep_until_ns(long long ns) {
 int main(int argc, char** argv) {
   const long baud = argc > 1 ? std::atol(argv[1]) : 115200;
   const long latency_us = argc > 2 ? std::atol(argv[2]) : 150;
-  if (baud <= 0 || latency_us < 0) {
-    std::fprintf(stderr, "usage: %s [BAUD [LATENCY_US]]\n", argv[0]);
+  const long hold_us = argc > 3 ? std::atol(argv[3]) : 0;
+  if (baud <= 0 || latency_us < 0 || hold_us < 0) {
+    std::fprintf(stderr, "usage: %s [BAUD [LATENCY_US [HOLD_US]]]\n", argv[0]);
     return 2;
   }
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // as lss-emu does
@@ -99,13 +103,16 @@ int main(int argc, char** argv) {
       query += buf[i];
       if (buf[i] != '\r') continue;
       const std::string reply = "*" + query.substr(1, query.size() - 2) + "1234\r";
-      long long at = first_byte_ns + static_cast<long long>(query.size()) * byte_ns + latency_us * 1000LL;
-      for (char c : reply) {
-        at += byte_ns;
-        sleep_until_ns(at);
+      const long long start = first_byte_ns + static_cast<long long>(query.size()) * byte_ns + latency_us * 1000LL;
+      auto end_of = [&](std::size_t k) { return start + static_cast<long long>(k + 1) * byte_ns; };
+      for (std::size_t k = 0; k < reply.size();) {
+        const long long wake = end_of(k) + hold_us * 1000LL;
+        std::size_t j = k + 1;
+        while (j < reply.size() && end_of(j) <= wake) ++j;
+        sleep_until_ns(wake);
         const long long written = now_ns();
-        if (write(master, &c, 1) != 1) break;
-        late_us.push_back(std::max(0LL, (written - at) / 1000));
+        if (write(master, reply.data() + k, j - k) != static_cast<ssize_t>(j - k)) break;
+        for (; k < j; ++k) late_us.push_back(std::max(0LL, (written - end_of(k)) / 1000));
       }
       query.clear();
     }
