@@ -71,8 +71,7 @@ TimeUs BusDriver::resync_if_far_behind() {
 }
 
 TimeUs BusDriver::deferral_us() const {
-  if (bus_.config().timing != bus::Timing::Real) return 0;
-  return threaded_ && threaded_->is_inline() ? limits_.quiet_defer_us : limits_.defer_us;
+  return bus_.config().timing == bus::Timing::Real ? limits_.defer_us : 0;
 }
 
 void BusDriver::advance(TimeUs to, TimeUs clock) {

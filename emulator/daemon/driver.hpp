@@ -57,18 +57,13 @@ struct DriverLimits {
   /// 0: every byte at its own time.
   TimeUs output_hold_us = 50;
   /// Real timing: an event that sends no byte before Bus::next_output_us (a
-  /// host byte arriving, a physics period, a servo timer) may run up to this
+  /// host byte arriving, a physics period) may run up to this
   /// long after its due time, together with the next byte that does leave.
   /// Below late_tick_us, so no physics period runs late because of it.
+  /// (Deferring a quiet bus's periods a whole period, to step two at a
+  /// wake-up, was tried: 3 % less CPU, within noise, and the first reply
+  /// after a quiet spell 80 µs later for the catch-up; not kept.)
   TimeUs defer_us = 200;
-  /// The same while the host is quiet and a MuJoCo bus steps on the I/O
-  /// thread (inline_physics_after_quiet_us): the physics periods then run
-  /// two or three at a time, so a quiet bus wakes up a few hundred times a
-  /// second instead of a thousand, with its caches warm for the later steps.
-  /// Nobody sees it: a host byte, a control call or a byte due to leave
-  /// first catches the bus up to the clock. The cost is the first reply after
-  /// a quiet spell: the catch-up (up to this many periods) runs before it.
-  TimeUs quiet_defer_us = 1'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
