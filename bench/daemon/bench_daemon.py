@@ -96,7 +96,10 @@ def echo_baseline(n):
         os.close(slave)
         buf = b""
         while True:
-            b = os.read(master, 256)
+            try:
+                b = os.read(master, 256)
+            except OSError:  # EIO: the parent closed the slave first
+                b = b""
             if not b:
                 os._exit(0)
             buf += b
