@@ -93,8 +93,7 @@ void Bus::Impl::emit_noise(FaultRec& f) {
   tx.source = -static_cast<int>(f.number);
   tx.start = now;
   tx.baud = host_baud;
-  tx.bytes.assign(1, static_cast<char>(rng.below(256)));
-  tx.absorbed.assign(1, false);
+  tx.bytes.assign(1, static_cast<char>(rng.below(256)));  // tx.absorbed stays empty until needed (finish_byte)
   ++counters.noise_bytes;
   line.push_back(std::move(tx));
 }

@@ -9,6 +9,21 @@ namespace lss::bus {
 
 using namespace detail;
 
+namespace {
+
+/// The first byte of `u` that ends after `at`: the bytes before it end at or
+/// before `at`, so none of them overlaps a byte starting at `at`.
+std::size_t first_byte_ending_after(const Tx& u, Ticks at) {
+  const Ticks d = at - u.start;
+  if (d < 0 || u.bytes.empty()) return 0;
+  if (d >= u.end() - u.start) return u.bytes.size();
+  // byte_end(j) <= at  <=>  ceil((j + 1) * bits * 1e9 / baud) <= d  <=>  (j + 1) * bits * 1e9 <= d * baud
+  // (d is less than the transmission's length here, so d * baud is small).
+  return static_cast<std::size_t>(d * static_cast<Ticks>(u.baud) / (kBitsPerByte * kTicksPerWireSecond));
+}
+
+}  // namespace
+
 Bus::Impl::Ticks Bus::Impl::reply_ready(TimeUs ready_us) const {
   // The servo times a reply from the microsecond it was handed the frame
   // (now_us()); the difference is firmware time, a wire duration: it is counted
@@ -79,7 +94,7 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   if (delivering) tx.start = std::max(tx.start, line_earlier_frames_end);
   tx.baud = s.servo->session_baud();
   tx.bytes = std::move(text);
-  tx.absorbed.assign(tx.bytes.size(), false);
+  // tx.absorbed stays empty until one of its bytes is absorbed (finish_byte).
   tx.corrupted_counted = corrupted;  // a collision later does not count it a second time
   s.tx_free = tx.start + wire_ticks(tx.bytes.size(), tx.baud);
   if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
@@ -103,12 +118,14 @@ void Bus::Impl::flip_bits(std::string& text, std::int32_t n) {
 void Bus::Impl::finish_byte(std::size_t idx) {
   Tx& t = line[idx];
   const std::size_t k = t.next++;
-  if (!t.absorbed[k]) {
+  // `absorbed` is empty until a byte is absorbed: most transmissions (every
+  // noise byte that collides with nothing) never allocate it.
+  if (k >= t.absorbed.size() || !t.absorbed[k]) {
     std::uint8_t value = static_cast<std::uint8_t>(t.bytes[k]);
     const Ticks s = t.byte_start(k), e = t.byte_end(k);
     for (Tx& u : line) {
       if (u.seq == t.seq || u.source == t.source) continue;
-      for (std::size_t j = 0; j < u.bytes.size(); ++j) {
+      for (std::size_t j = first_byte_ending_after(u, s); j < u.bytes.size(); ++j) {
         const Ticks us = u.byte_start(j), ue = u.byte_end(j);
         if (us > e) break;
         if (!overlaps(s, e, us, ue)) continue;
@@ -119,7 +136,10 @@ void Bus::Impl::finish_byte(std::size_t idx) {
         // other is absorbed into it.
         const auto mask = static_cast<std::uint8_t>(1 + rng.below(255));
         value = static_cast<std::uint8_t>((value & static_cast<std::uint8_t>(u.bytes[j])) ^ mask);
-        if (j >= u.next) u.absorbed[j] = true;
+        if (j >= u.next) {
+          if (u.absorbed.empty()) u.absorbed.assign(u.bytes.size(), false);
+          u.absorbed[j] = true;
+        }
         note_collision(t, u, e);
       }
     }

@@ -216,18 +216,15 @@ Json to_json(const ServoView& s) {
       {"status", s.status},
       {"safe_mode_reason", s.safe_mode_reason},
       {"position_ddeg", s.position_ddeg},
-      {"target_ddeg", nullptr},
+      {"target_ddeg", s.target_ddeg ? Json(*s.target_ddeg) : Json(nullptr)},
       {"velocity_ddeg_s", s.velocity_ddeg_s},
       {"current_ma", s.current_ma},
       {"voltage_mv", s.voltage_mv},
       {"temperature_dc", s.temperature_dc},
       {"led", s.led},
-      {"session", Json::object()},
-      {"eeprom", Json::object()},
+      {"session", s.session},  // the maps convert in one pass, key order kept
+      {"eeprom", s.eeprom},
   };
-  if (s.target_ddeg) j["target_ddeg"] = *s.target_ddeg;
-  for (const auto& [k, v] : s.session) j["session"][k] = v;
-  for (const auto& [k, v] : s.eeprom) j["eeprom"][k] = v;
   return j;
 }
 

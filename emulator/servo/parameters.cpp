@@ -8,6 +8,15 @@ namespace lss::servo {
 using protocol::DefaultFrom;
 using protocol::kParams;
 
+const std::string& key_of(std::size_t row) {
+  static const auto keys = [] {
+    std::array<std::string, protocol::kParamCount> k;
+    for (std::size_t i = 0; i < kParams.size(); ++i) k[i] = std::string(kParams[i].key);
+    return k;
+  }();
+  return keys[row];
+}
+
 EepromImage factory_image(const FactoryValues& factory) {
   EepromImage img;
   for (std::size_t i = 0; i < kParams.size(); ++i)
@@ -16,12 +25,18 @@ EepromImage factory_image(const FactoryValues& factory) {
 }
 
 EepromImage fix_up_eeprom(const EepromImage& stored, const FactoryValues& factory) {
-  EepromImage img = factory_image(factory);
-  for (const auto& [k, v] : stored) img[k] = v;
+  // One pass: the stored image, each absent row with a factory value added
+  // where it sorts, each present value checked.
+  EepromImage img = stored;
   for (std::size_t i = 0; i < kParams.size(); ++i) {
     const protocol::ParamSpec& p = kParams[i];
-    auto it = img.find(key_of(i));
-    if (it == img.end() || protocol::param_value_ok(p, it->second)) continue;
+    const std::string& key = key_of(i);
+    auto it = img.lower_bound(key);
+    if (it == img.end() || it->first != key) {
+      if (p.from != DefaultFrom::None) img.emplace_hint(it, key, factory[i]);
+      continue;
+    }
+    if (protocol::param_value_ok(p, it->second)) continue;
     it->second = p.from == DefaultFrom::None ? std::clamp(it->second, p.min, p.max) : factory[i];
   }
   return img;

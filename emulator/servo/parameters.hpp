@@ -41,8 +41,9 @@ inline constexpr std::size_t kRcMode = protocol::param_index("rc_mode");
 inline constexpr std::size_t kFirstPosition = protocol::param_index("first_position_ddeg");
 }  // namespace param
 
-/// The key of a row, as the EEPROM image spells it.
-inline std::string key_of(std::size_t row) { return std::string(protocol::kParams[row].key); }
+/// The key of a row, as the EEPROM image spells it (made once per row, so a
+/// lookup with it builds no string).
+const std::string& key_of(std::size_t row);
 
 /// The session's configuration values, one per parameter row (rows without a
 /// session value keep 0): what actions change, what RESET restores.

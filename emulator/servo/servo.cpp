@@ -95,7 +95,7 @@ ServoSnapshot Servo::Impl::snapshot() const {
   s.led = session[param::kLed];
   s.led_blinking = led_blinking(last_now_us);
   s.session = session_map(session);
-  s.eeprom = std::map<std::string, std::int32_t>(eeprom.begin(), eeprom.end());
+  s.eeprom = eeprom;
   return s;
 }
 

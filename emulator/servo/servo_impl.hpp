@@ -103,10 +103,7 @@ struct Servo::Impl {
 
   Impl(ServoIdentity id, ServoTiming t, EepromStore& s)
       : identity(std::move(id)), timing(t), store(s), spec(model_spec(identity.model)),
-        protection(spec.protection) {
-    eeprom = factory_image(factory());
-    session_from_eeprom();
-  }
+        protection(spec.protection) {}  // EEPROM and session: Servo's constructor loads them
 
   // ---------------------------------------------------------------- EEPROM
 
