@@ -31,6 +31,17 @@ constexpr TimeUs kMaxStepUs = 200'000;
 // collisions) took 0.65 s without sanitizers, a timeout under them. The
 // faults are cleared before the tail for the same reason.
 constexpr TimeUs kMaxRunUs = 1'500'000;
+// Bounds the noise a run may make: the timeline ends (faults cleared, the tail
+// drains the wire) once this many noise bytes went out. Every noise byte is an
+// event checked against every transmission it overlaps; runs of 10 000-30 000
+// noise bytes (a few overlapping noise faults for the whole 1.5 s) were a sixth
+// of the campaign corpus and five sixths of its time, and what noise exercises
+// (collisions with replies and with other noise, a host at another baud, every
+// rate and kind of fault beside it) is reached within the first thousand.
+constexpr std::uint64_t kMaxNoiseBytes = 1024;
+// Steps of virtual time while a noise fault is active, so a run stops within
+// a few dozen bytes of the noise bound.
+constexpr TimeUs kNoiseStepUs = 5'000;
 // Physics periods the input picks from. Ticks are most of a run's cost and not
 // what this target explores, so the first (what the seeds get) is coarse; the
 // bus must keep its invariants at any period a plant reports.
@@ -140,6 +151,24 @@ void action(bus::Bus& b, fuzz::Input& in, TimeUs now, Run& run) {
   }
 }
 
+bool noise_on(const bus::Bus& b) {
+  const auto faults = b.faults();
+  return std::any_of(faults.begin(), faults.end(),
+                     [](const bus::ActiveFault& f) { return f.spec.kind == bus::FaultKind::Noise; });
+}
+
+/// Advances the bus from `now` to `to` (the same events as one advance_to),
+/// in small steps while a noise fault is active; false, with `now` where it
+/// stopped, once the run's noise bound is spent.
+bool advance(bus::Bus& b, TimeUs& now, TimeUs to) {
+  while (now < to) {
+    if (b.counters().noise_bytes >= kMaxNoiseBytes) return false;
+    now = noise_on(b) ? std::min(to, now + kNoiseStepUs) : to;
+    b.advance_to(now);
+  }
+  return b.counters().noise_bytes < kMaxNoiseBytes;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -165,7 +194,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Run run;
   TimeUs now = 0;
   while (!in.empty() && now < kMaxRunUs) {
-    now += static_cast<TimeUs>(in.u16()) * 4 % kMaxStepUs;
+    const TimeUs next = now + static_cast<TimeUs>(in.u16()) * 4 % kMaxStepUs;
+    if (!advance(b, now, next)) break;  // the noise bound: the run ends here
     const std::uint8_t op = in.byte();
     if (op < 160) {
       auto bytes = in.bytes(64);

@@ -19,7 +19,7 @@ ci=0
 seconds=20
 if [ "${1:-}" = --ci ]; then ci=1; elif [ -n "${1:-}" ]; then seconds="$1"; fi
 # --ci executions per target: about 30 s each at the rates of docs/reliability.md.
-declare -A ci_runs=([parser]=600000 [bus]=15000 [front_ends]=50000)
+declare -A ci_runs=([parser]=600000 [bus]=50000 [front_ends]=50000)
 
 scripts/setup.sh
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLSS_FUZZ=ON \
