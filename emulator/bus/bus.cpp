@@ -95,6 +95,9 @@ void Bus::host_write(std::span<const std::uint8_t> bytes, TimeUs now_us, std::ui
 void Bus::advance_to(TimeUs now_us) { impl_->advance_to(now_us); }
 TimeUs Bus::next_event_us() const { return impl_->next_event_us(); }
 TimeUs Bus::next_output_us() const { return impl_->next_output_us(); }
+TimeUs Bus::output_run_end_us(TimeUs from_us, TimeUs within_us) const {
+  return impl_->output_run_end_us(from_us, within_us);
+}
 bool Bus::wire_idle() const { return impl_->host_rx.empty() && impl_->line.empty(); }
 void Bus::set_output_sink(OutputSink sink) { impl_->sink = std::move(sink); }
 const BusConfig& Bus::config() const { return impl_->config; }

@@ -254,6 +254,11 @@ class Bus {
   /// real-time driver may run them a little late without any byte leaving late.
   TimeUs next_output_us() const;
 
+  /// The latest time in [from_us, from_us + within_us] at which a byte
+  /// already on the line finishes (from_us when none does): where a driver
+  /// that may hand bytes over up to within_us late wakes to take them all.
+  TimeUs output_run_end_us(TimeUs from_us, TimeUs within_us) const;
+
   /// No host byte is in flight and no reply (or noise byte) is queued or being sent.
   bool wire_idle() const;
 

@@ -294,6 +294,7 @@ struct Bus::Impl {
   void advance_to(TimeUs now_us_target);
   TimeUs next_event_us() const;
   TimeUs next_output_us() const;
+  TimeUs output_run_end_us(TimeUs from_us, TimeUs within_us) const;
 };
 
 }  // namespace lss::bus

@@ -59,6 +59,14 @@ Bus::Impl::Ticks Bus::Impl::next_output() const {
   return at;
 }
 
+TimeUs Bus::Impl::output_run_end_us(TimeUs from_us, TimeUs within_us) const {
+  const Ticks from = ticks(from_us), limit = ticks(from_us + within_us);
+  Ticks last = from;
+  for (const Tx& t : line)
+    for (std::size_t k = t.next; k < t.bytes.size() && t.byte_end(k) <= limit; ++k) last = std::max(last, t.byte_end(k));
+  return us(last);
+}
+
 TimeUs Bus::Impl::next_output_us() const {
   const Ticks at = next_output();
   return at == kNeverTicks ? kNever : us(at);

@@ -161,7 +161,9 @@ TimeUs BusDriver::next_wake_us() const {
   const TimeUs next = bus_.next_event_us();
   if (next == kNever || bus_.config().timing != bus::Timing::Real) return next;
   const TimeUs output = bus_.next_output_us();
-  const TimeUs held = output == kNever ? kNever : output + limits_.output_hold_us;
+  // Wait for the bytes finishing within the hold after the first, if any: a
+  // byte alone (115200: the next is 87 µs away) is not held at all.
+  const TimeUs held = output == kNever ? kNever : bus_.output_run_end_us(output, limits_.output_hold_us);
   return std::max(next, std::min(next + deferral_us(), held));
 }
 

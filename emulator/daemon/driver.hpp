@@ -52,9 +52,9 @@ struct DriverLimits {
   /// Real timing: a reply byte may be handed over up to this long after it
   /// finished on the modelled wire, so that the bytes finishing within it go
   /// out in one write and one wake-up (at 921600 a byte lasts 10.9 µs: a
-  /// wake-up per byte costs more CPU than the rest of a round trip). At
-  /// 115200 and below a byte lasts longer than this and each leaves on time.
-  /// 0: every byte at its own time.
+  /// wake-up per byte costs more CPU than the rest of a round trip). A byte
+  /// with none finishing within this after it is not held: at 115200 and
+  /// below every byte leaves at its own time. 0: every byte at its own time.
   TimeUs output_hold_us = 50;
   /// Real timing: an event that sends no byte before Bus::next_output_us (a
   /// host byte arriving, a physics period) may run up to this

@@ -19,9 +19,9 @@ namespace {
 
 /// A booted bus of six servos (IDs 0-5, no boot delay) behind a driver, and what the driver outputs.
 struct Rig {
-  explicit Rig(bus::Timing timing) {
+  explicit Rig(bus::Timing timing, std::uint32_t baud = 921600) {
     cfg.timing = timing;
-    cfg.baud = 921600;
+    cfg.baud = baud;
     cfg.boot_delay_us = 0;
     for (std::uint8_t id = 0; id < 6; ++id) cfg.servos.push_back({id, "LSS-ST1", 0});
     bus = std::make_unique<bus::Bus>(cfg, std::make_unique<bus::KinematicPlant>(cfg.servos.size()), store, 0);
@@ -101,6 +101,27 @@ TEST(Driver, RealTimingHandsOverAReplysBytesInFewWakeUpsAndNoneLaterThanTheHold)
   }
   EXPECT_EQ(replies.finished.size(), 19u);
   EXPECT_LE(wakes, 5) << "one wake-up per event would be 31";
+}
+
+TEST(Driver, RealTimingHoldsNoByteWhenTheNextIsFurtherAwayThanTheHold) {
+  // At 115200 a byte lasts 86.8 µs, longer than the hold: each leaves at its own time.
+  struct ReplyBytes : bus::BusObserver {
+    bus::EventMask events() const override { return bus::kByteEvents; }
+    void on_bytes(bus::Direction dir, std::span<const std::uint8_t> bytes, TimeUs at_us) override {
+      if (dir == bus::Direction::ServosToHost) finished.insert(finished.end(), bytes.size(), at_us);
+    }
+    std::vector<TimeUs> finished;
+  } replies;
+  Rig r(bus::Timing::Real, 115200);
+  r.bus->add_observer(&replies);
+  r.write("#0QD\r");
+  std::size_t seen = 0;
+  while (!r.bus->wire_idle()) {
+    const TimeUs wake = r.driver->next_wake_us();
+    r.bus->advance_to(wake);
+    for (; seen < replies.finished.size(); ++seen) EXPECT_EQ(wake, replies.finished[seen]) << "byte " << seen;
+  }
+  EXPECT_EQ(seen, 6u);  // *0QD0\r
 }
 
 TEST(Driver, FastTimingWakesAtTheNextEvent) {
