@@ -33,10 +33,14 @@ def main():
     plant_step = inclusive(lines, r"MujocoPlant::step\(\) \[")
     command = inclusive(lines, r"MujocoPlant::command\(")
     run = inclusive(lines, r"ThreadedPlant::run\(\) \[")
-    # The worker's loop around the step; when instrumentation started inside run(), callgrind has no
-    # inclusive count for it and its own few instructions fall into the rest.
-    sync = inclusive(lines, r"ThreadedPlant::wait_idle\(\) const") + inclusive(lines, r"ThreadedPlant::step\(\) \[") \
-        + max(0, run - plant_step)
+    # The step runs under ThreadedPlant::step() on the I/O thread while the host is quiet and under
+    # the worker's run() otherwise: between them they hold every MujocoPlant::step. When
+    # instrumentation started inside run(), callgrind has no inclusive count for it and its own few
+    # instructions fall into the rest.
+    tstep = inclusive(lines, r"ThreadedPlant::step\(\) \[")
+    inside = tstep + run
+    sync = inclusive(lines, r"ThreadedPlant::wait_idle\(\) const") + (inside - plant_step if inside >= plant_step
+                                                                       else tstep)
     firmware = inclusive(lines, r"Servo::control\(") + inclusive(lines, r"Servo::tick\(long\)")
     motor = plant_step - mj + command
     rest = total - mj - motor - firmware - sync

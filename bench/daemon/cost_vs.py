@@ -76,13 +76,18 @@ def main():
         subprocess.run([a.after, "--pty", emus["after"].pty + ".w", "--write-mjcf", mjcf] + BUS, check=True)
         ratio = {"before": [], "after": []}
         trips = {"before": [], "after": []}
+        wakes = {"before": 0, "after": 0}       # driver wake-ups during the host windows
+        trip_count = {"before": 0, "after": 0}
         for w in range(a.windows):
             cpu = {}
             if a.host:
                 order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
                 for k in order:
+                    w0 = emus[k].get("/v1/bus")["real_time"]["wakeups"]
                     cpu[k], t = host_window(emus[k], ports[k], a.seconds)
                     trips[k].append(t)
+                    wakes[k] += emus[k].get("/v1/bus")["real_time"]["wakeups"] - w0
+                    trip_count[k] += t * a.seconds
                 if echo:
                     c, t = host_window(echo, echo_port, a.seconds)
                     echo_cpu.append(c)
@@ -110,6 +115,9 @@ def main():
             e = statistics.median(echo_cpu)
             print("paced echo, median %.1f %% of a core; bare mj_step + paced echo: the floor of an emulator "
                   "serving this host in real time" % (e * 100))
+        if a.host:
+            print("driver wake-ups per round trip (physics periods included): before %.2f, after %.2f" % (
+                wakes["before"] / trip_count["before"], wakes["after"] / trip_count["after"]))
         for k, e in emus.items():  # since start: dominated by the windows' round trips
             rt = e.get("/v1/bus")["real_time"]
             late = rt["reply_byte_late_us"]
