@@ -156,6 +156,9 @@ struct Bus::Impl {
   mutable detail::Ticks earliest_servo_deadline = detail::kNeverTicks;
   mutable std::size_t earliest_servo_slot = 0;
   void servos_changed() { servo_deadlines_dirty = true; }
+  /// Only slot i's servo may have changed its timer: the earliest is kept
+  /// without a scan unless i held it and its timer moved later.
+  void servo_changed(std::size_t i);
   struct ObserverEntry {
     BusObserver* observer;  ///< null: removed while notifying (erased after)
     EventMask events;

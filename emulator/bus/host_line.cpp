@@ -76,14 +76,15 @@ void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
       }
     }
     if (has_duplicate) s.servo->set_alias_id(alias);
+    if (!s.servo->addressed_by(frame.id)) continue;  // not for it: Servo::on_frame would do nothing
     if (deaf) {
-      if (s.servo->addressed_by(frame.id)) ++counters.frames_unheard;
+      ++counters.frames_unheard;
       continue;
     }
     delivering = true;
     frame_delivered = &frame;
     s.servo->on_frame(frame, t, s.reply_fn);
-    servos_changed();
+    servo_changed(i);
     frame_delivered = nullptr;
     delivering = false;
   }

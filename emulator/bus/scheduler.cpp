@@ -29,6 +29,17 @@ Bus::Impl::Ticks Bus::Impl::earliest_servo() const {
   return earliest_servo_deadline;
 }
 
+void Bus::Impl::servo_changed(std::size_t i) {
+  if (servo_deadlines_dirty) return;
+  const Ticks d = servo_deadline(i);
+  if (d < earliest_servo_deadline || (d == earliest_servo_deadline && i < earliest_servo_slot)) {
+    earliest_servo_deadline = d;
+    earliest_servo_slot = i;
+  } else if (i == earliest_servo_slot && d != earliest_servo_deadline) {
+    servo_deadlines_dirty = true;  // it held the earliest and moved later: another may hold it now
+  }
+}
+
 Bus::Impl::Next Bus::Impl::next_event() const {
   Next n;
   for (std::size_t i = 0; i < faults.size(); ++i) {
@@ -108,7 +119,7 @@ void Bus::Impl::advance_to(TimeUs now_us_target) {
       case Ev::Tick:
         slots[n.index].last_tick_us = now_us();
         slots[n.index].servo->tick(now_us());
-        servos_changed();
+        servo_changed(n.index);
         break;
       case Ev::Physics:
         run_physics();

@@ -284,6 +284,27 @@ TEST(Wire, HostBacklogIsBounded) {
   EXPECT_EQ(r.bus->counters().host_bytes_overflowed, 10u);
 }
 
+TEST(Scheduler, ServoTimersRunInOrderWhicheverServoChangesItsTimer) {
+  // The bus keeps the earliest servo timer between events and updates it
+  // from the one servo a frame or a tick touched. Servo 1 is power-cycled at
+  // 1.3 s (boot ends 2.55 s); servo 0 is RESET at 1.8 s (boot ends about
+  // 3.05 s): the later RESET must not hide servo 1's earlier end of boot.
+  Rig r({0, 1});
+  r.bus->advance_to(kBooted);
+  r.bus->power(1, bus::PowerAction::Cycle, kBooted);
+  r.send("#0RESET\r", 1'800'000);
+  r.bus->advance_to(2'600'000);
+  r.send("#1QID\r", 2'600'000);
+  r.bus->advance_to(2'700'000);
+  EXPECT_EQ(r.text(), "*1QID1\r");
+  r.send("#0QID\r", 2'700'000);  // 0 is still booting
+  r.bus->advance_to(2'800'000);
+  EXPECT_EQ(r.text(), "*1QID1\r");
+  r.send("#0QID\r", 3'100'000);
+  r.bus->advance_to(3'200'000);
+  EXPECT_EQ(r.text(), "*1QID1\r*0QID0\r");
+}
+
 TEST(Scheduler, NextEventIsAtMostOnePhysicsPeriodAway) {
   Rig r({5});
   r.bus->advance_to(10'000);
