@@ -24,18 +24,19 @@ bool equal_constant_time(std::string_view a, std::string_view b) {
 
 }  // namespace
 
-std::string read_token_file(const std::string& path) {
+std::string read_token_file(const std::string& path, std::string_view option) {
+  const std::string what = std::string(option) + " " + path;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("--control-token-file " + path + ": cannot read it");
+  if (!in) throw std::runtime_error(what + ": cannot read it");
   std::ostringstream text;
   text << in.rdbuf();
   std::string token = text.str();
   while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ' || token.back() == '\t'))
     token.pop_back();
-  if (token.empty()) throw std::runtime_error("--control-token-file " + path + ": the file is empty");
+  if (token.empty()) throw std::runtime_error(what + ": the file is empty");
   for (char c : token)
     if (static_cast<unsigned char>(c) <= ' ' || c == 0x7f)
-      throw std::runtime_error("--control-token-file " + path +
+      throw std::runtime_error(what +
                                ": the token holds whitespace or control bytes (one line of printable text expected)");
   return token;
 }

@@ -8,10 +8,11 @@
 
 namespace lss::control {
 
-/// Reads the token of --control-token-file: the file's text without trailing
-/// whitespace (a final newline). Throws std::runtime_error naming the file when
-/// it cannot be read, is empty, or holds whitespace or control bytes inside.
-std::string read_token_file(const std::string& path);
+/// Reads the token of --control-token-file (or of `option`, e.g. ctl's
+/// --token-file): the file's text without trailing whitespace (a final
+/// newline). Throws std::runtime_error naming the option and the file when it
+/// cannot be read, is empty, or holds whitespace or control bytes inside.
+std::string read_token_file(const std::string& path, std::string_view option = "--control-token-file");
 
 /// True when `authorization` (the header's value) is "Bearer <token>". Takes the
 /// same time for every value of the same length, whatever byte differs.

@@ -13,6 +13,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "emulator/control/auth.hpp"
 #include "emulator/control/json.hpp"
 #include "emulator/control/server.hpp"
 #include "emulator/io/host_port.hpp"
@@ -129,7 +130,7 @@ std::string strip_url(std::string url) {
 }  // namespace
 
 HttpReply http_request(const std::string& url, const std::string& method, const std::string& path,
-                       const std::string& body, std::uint32_t timeout_ms) {
+                       const std::string& body, std::uint32_t timeout_ms, const std::string& token) {
   std::string hostport = strip_url(url);
   if (hostport.find('/') != std::string::npos) throw std::runtime_error("control URL must be http://HOST:PORT, got '" + url + "'");
   io::HostPort hp;
@@ -152,6 +153,7 @@ HttpReply http_request(const std::string& url, const std::string& method, const 
   http::request<http::string_body> req{http::string_to_verb(method), path, 11};
   req.set(http::field::host, host);
   req.set(http::field::user_agent, "lss-emu-ctl");
+  if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
   if (!body.empty()) {
     req.set(http::field::content_type, "application/json");
     req.body() = body;
@@ -184,6 +186,7 @@ struct Request {
 /// Every option and argument of every subcommand (CLI11 writes into these).
 struct Options {
   std::string url;
+  std::string token_file;
   std::string bus;
   bool json_out = false;
   std::uint32_t timeout_ms = 5000;
@@ -215,6 +218,9 @@ struct Command {
 
 void add_global_options(CLI::App& app, Options& o) {
   app.add_option("--control,-c", o.url, "control URL, e.g. http://127.0.0.1:7070 (default: $LSS_EMU_CONTROL)");
+  app.add_option("--token-file", o.token_file,
+                 "the daemon's --control-token-file: sent as 'Authorization: Bearer ...' "
+                 "(default: $LSS_EMU_CONTROL_TOKEN_FILE)");
   app.add_option("--bus", o.bus, "bus name when the daemon runs several (default: the first)");
   app.add_flag("--json", o.json_out, "print the API's JSON instead of a table");
   app.add_option("--timeout-ms", o.timeout_ms, "give up on the daemon after this long")->capture_default_str()->check(CLI::Range(1u, 600000u));
@@ -344,9 +350,18 @@ void print_reply(std::ostream& out, Show show, const Json& j) {
 
 /// Sends the request and prints the answer; returns the exit status.
 int call_daemon(const Options& o, const Request& r) {
+  std::string token;
+  if (!o.token_file.empty()) {
+    try {
+      token = read_token_file(o.token_file, "--token-file");
+    } catch (const std::exception& e) {
+      std::cerr << "lss-emu ctl: " << e.what() << '\n';
+      return 2;
+    }
+  }
   HttpReply reply;
   try {
-    reply = http_request(o.url, r.method, r.path, r.body, o.timeout_ms);
+    reply = http_request(o.url, r.method, r.path, r.body, o.timeout_ms, token);
   } catch (const std::exception& e) {
     std::cerr << "lss-emu ctl: " << e.what() << '\n';
     return 3;
@@ -354,6 +369,9 @@ int call_daemon(const Options& o, const Request& r) {
   Json j = Json::parse(reply.body, nullptr, false);
   if (reply.status >= 400 || j.is_discarded()) {
     std::string msg = (!j.is_discarded() && j.is_object() && j.contains("error")) ? text_of(j["error"]) : reply.body;
+    if (reply.status == 401)
+      msg += token.empty() ? " (the daemon wants its token: --token-file FILE or $LSS_EMU_CONTROL_TOKEN_FILE)"
+                           : " (it refused the token of --token-file)";
     std::cerr << "lss-emu ctl: " << r.method << ' ' << r.path << ": HTTP " << reply.status << ": " << msg << '\n';
     return 1;
   }
@@ -380,6 +398,8 @@ int run_ctl(int argc, char** argv) {
   Options o;
   const char* env_url = std::getenv("LSS_EMU_CONTROL");
   o.url = env_url ? env_url : "";
+  const char* env_token = std::getenv("LSS_EMU_CONTROL_TOKEN_FILE");
+  o.token_file = env_token ? env_token : "";
   add_global_options(app, o);
   std::vector<Command> commands;
   add_servo_commands(app, o, commands);

@@ -18,9 +18,10 @@ struct HttpReply {
   unsigned status = 0;
   std::string body;
 };
-/// Sends one request to `url` ("http://HOST:PORT" or "HOST:PORT") + `path`.
-/// Throws std::runtime_error when the daemon cannot be reached or answers garbage.
+/// Sends one request to `url` ("http://HOST:PORT" or "HOST:PORT") + `path`,
+/// with `Authorization: Bearer <token>` when a token is given. Throws
+/// std::runtime_error when the daemon cannot be reached or answers garbage.
 HttpReply http_request(const std::string& url, const std::string& method, const std::string& path,
-                       const std::string& body, std::uint32_t timeout_ms);
+                       const std::string& body, std::uint32_t timeout_ms, const std::string& token = {});
 
 }  // namespace lss::control

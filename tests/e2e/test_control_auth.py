@@ -6,10 +6,11 @@ Loopback only: --allow-remote is tested on 127.0.0.1."""
 
 import http.client
 import os
+import subprocess
 import tempfile
 import unittest
 
-from lss_harness import Daemon, run_cli
+from lss_harness import Daemon, binary, run_cli
 
 TOKEN = "t0k-e2e-0123456789abcdef"
 
@@ -46,6 +47,35 @@ class ControlAuth(unittest.TestCase):
             self.assertEqual(get(d, "/v1/servos", TOKEN)[0], 200)
             d.stop()
             self.assertNotIn(TOKEN, d.log())
+
+    def test_ctl_sends_the_token_of_its_token_file(self):
+        with Daemon("--control", "127.0.0.1:0", "--control-token-file", self.token_file, "--timing", "fast",
+                    "--physics", "kinematic", boot_delay=0) as d:
+            def ctl(*args, env=None):
+                p = subprocess.run([binary(), "ctl", "--control", d.ready["control"]] + list(args),
+                                   capture_output=True, text=True, timeout=10,
+                                   env=dict(os.environ, **(env or {})))
+                return p.returncode, p.stdout, p.stderr
+
+            rc, _, err = ctl("servos")
+            self.assertEqual(rc, 1, err)
+            self.assertIn("401", err)
+            self.assertIn("--token-file", err)
+            rc, out, err = ctl("--token-file", self.token_file, "servos")
+            self.assertEqual(rc, 0, err)
+            self.assertIn("LSS-", out)
+            rc, out, err = ctl("servos", env={"LSS_EMU_CONTROL_TOKEN_FILE": self.token_file})
+            self.assertEqual(rc, 0, err)
+            wrong = os.path.join(self.dir.name, "wrong")
+            with open(wrong, "w") as f:
+                f.write("not-the-token\n")
+            rc, _, err = ctl("--token-file", wrong, "servos")
+            self.assertEqual(rc, 1, err)
+            self.assertIn("refused the token", err)
+            rc, _, err = ctl("--token-file", os.path.join(self.dir.name, "missing"), "servos")
+            self.assertEqual(rc, 2, err)
+            self.assertIn("--token-file", err)
+            self.assertNotIn(TOKEN, err)
 
     def test_allow_remote_without_token_is_refused(self):
         status, out, err = run_cli("--pty", "none", "--tcp", "127.0.0.1:0", "--control", "127.0.0.1:0",
