@@ -36,12 +36,14 @@ class Fault(dict):
 
 class ControlClient:
     """The control API at `url` (``http://127.0.0.1:PORT``); `bus` picks one bus of a
-    daemon with several (the plain paths act on the first)."""
+    daemon with several (the plain paths act on the first); `token` is the daemon's
+    ``--control-token-file`` token, sent as ``Authorization: Bearer ...``."""
 
-    def __init__(self, url=None, bus=None, timeout=10.0):
+    def __init__(self, url=None, bus=None, timeout=10.0, token=None):
         self.url = url
         self.bus_name = bus
         self.timeout = timeout
+        self.token = token
 
     # ---- the endpoints -----------------------------------------------------
     def health(self):
@@ -106,7 +108,7 @@ class ControlClient:
 
     def on_bus(self, name):
         """A client of the same daemon acting on the bus `name`."""
-        return ControlClient(self.url, name, self.timeout)
+        return ControlClient(self.url, name, self.timeout, self.token)
 
     # ---- helpers -----------------------------------------------------------
     def wait_status(self, servo_id, status, timeout=10.0, interval=0.05):
@@ -145,6 +147,8 @@ class ControlClient:
         req = urllib.request.Request(self.url + path, data=data, method=method)
         if data is not None:
             req.add_header("Content-Type", "application/json")
+        if self.token:
+            req.add_header("Authorization", "Bearer " + self.token)
         try:
             with urllib.request.urlopen(req, timeout=self.timeout) as r:
                 return json.loads(r.read() or b"null")

@@ -153,6 +153,10 @@ class Emulator(ControlClient):
         self.pty = self.ready.get("pty")
         self.tcp_url = "socket://" + self.ready["tcp"] if "tcp" in self.ready else None
         self.control_url = self.url = self.ready.get("control")
+        token_file = self.options.get("control_token_file")
+        if token_file:  # the daemon checked it; its client sends it (the daemon strips the same way)
+            with open(token_file) as f:
+                self.token = f.read().rstrip(" \t\r\n")
         self.rfc2217_url = self.ready.get("rfc2217")
         return self
 

@@ -8,7 +8,8 @@ import stat
 import pytest
 import serial
 
-from lss_emu import BinaryNotFound, Emulator, EmulatorError, StartError, UnknownOption, find_binary
+from lss_emu import (BinaryNotFound, ControlClient, ControlError, Emulator, EmulatorError, StartError,
+                     UnknownOption, find_binary)
 from lss_emu.emulator import option_args
 
 FAST = dict(boot_delay=0.2, physics="kinematic")
@@ -115,3 +116,16 @@ def test_a_failing_body_keeps_the_log_and_names_it():
     assert emu.returncode == 0
     assert any(emu.log_path in note for note in e.value.__notes__)
     assert os.path.isfile(emu.log_path)
+
+
+def test_a_daemon_with_a_token_file_is_driven_with_its_token(tmp_path):
+    token_file = tmp_path / "token"
+    token_file.write_text("py-token-0123456789\n")
+    with Emulator(servos="1", control_token_file=str(token_file), **FAST) as emu:
+        emu.wait_booted()
+        assert [s["id"] for s in emu.servos()] == [1]
+        assert emu.on_bus("bus0").servos()[0]["id"] == 1
+        with pytest.raises(ControlError) as e:
+            ControlClient(emu.control_url).servos()
+        assert e.value.status == 401
+        assert ControlClient(emu.control_url, token="py-token-0123456789").health()["status"] == "ok"
