@@ -181,11 +181,17 @@ def query(port, text, timeout=0.2):
 
 
 def wait_answering(port, servo_id=0, timeout=5.0):
-    """Queries until the servo answers (boot silence over); returns the seconds waited."""
+    """Queries until the servo answers (boot silence over); returns the seconds waited.
+    The answer to an earlier probe can come late on a loaded machine: what else
+    arrives within 0.1 s after the first answer is read and dropped, so the
+    caller's next query reads its own reply."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        if query(port, "#%dQID" % servo_id, timeout=0.05) is not None:
-            return time.monotonic() - t0
+        if query(port, "#%dQID" % servo_id, timeout=0.1) is not None:
+            waited = time.monotonic() - t0
+            while read_reply(port, 0.1):
+                pass
+            return waited
     raise AssertionError("servo %d never answered within %.1f s" % (servo_id, timeout))
 
 
