@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "emulator/servo/servo.hpp"
 
@@ -23,22 +24,22 @@ std::string number(double v) {
 struct ServoGauge {
   std::string_view name;
   std::string_view help;
-  double (*value)(const servo::ServoSnapshot& s);
+  double (*value)(const servo::ServoReadout& s);
 };
 
 // One row per per-servo gauge.
 constexpr std::array<ServoGauge, 7> kServoGauges = {{
-    {"lss_servo_powered", "1 when the servo has power.", [](const servo::ServoSnapshot& s) { return s.powered ? 1.0 : 0.0; }},
-    {"lss_servo_status", "Status as Q answers (0-10).", [](const servo::ServoSnapshot& s) { return double(s.status); }},
+    {"lss_servo_powered", "1 when the servo has power.", [](const servo::ServoReadout& s) { return s.powered ? 1.0 : 0.0; }},
+    {"lss_servo_status", "Status as Q answers (0-10).", [](const servo::ServoReadout& s) { return double(s.status); }},
     {"lss_servo_safe_reason", "Safe-mode reason as Q1 answers (0 none, 1 current, 2 voltage, 3 temperature).",
-     [](const servo::ServoSnapshot& s) { return double(s.safe_mode_reason); }},
+     [](const servo::ServoReadout& s) { return double(s.safe_mode_reason); }},
     {"lss_servo_position_ddeg", "Position as QD answers, tenths of a degree.",
-     [](const servo::ServoSnapshot& s) { return double(s.position_ddeg); }},
-    {"lss_servo_current_ma", "Current as QC answers, mA.", [](const servo::ServoSnapshot& s) { return double(s.current_ma); }},
+     [](const servo::ServoReadout& s) { return double(s.position_ddeg); }},
+    {"lss_servo_current_ma", "Current as QC answers, mA.", [](const servo::ServoReadout& s) { return double(s.current_ma); }},
     {"lss_servo_voltage_mv", "Supply voltage at the servo as QV answers, mV.",
-     [](const servo::ServoSnapshot& s) { return double(s.voltage_mv); }},
+     [](const servo::ServoReadout& s) { return double(s.voltage_mv); }},
     {"lss_servo_temperature_dc", "Temperature as QT answers, tenths of a degree Celsius.",
-     [](const servo::ServoSnapshot& s) { return double(s.temperature_dc); }},
+     [](const servo::ServoReadout& s) { return double(s.temperature_dc); }},
 }};
 
 constexpr std::array<TimeUs, 12> kLatenessBounds = {10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 50000, 100000};
@@ -145,10 +146,10 @@ std::string format_metrics(std::span<const MetricsSource> buses) {
     p.sample("lss_bus_virtual_time_seconds", bus_label(*m.bus), static_cast<double>(m.bus->now_us()) / 1e6);
   real_time_families(p, buses);
   // Per servo: one snapshot each, then one family at a time (the format wants a family's samples together).
-  std::vector<std::vector<servo::ServoSnapshot>> snaps;
+  std::vector<std::vector<servo::ServoReadout>> snaps;
   for (const auto& m : buses) {
     snaps.emplace_back();
-    for (std::size_t s = 0; s < m.bus->servo_count(); ++s) snaps.back().push_back(m.bus->servo(s).snapshot());
+    for (std::size_t s = 0; s < m.bus->servo_count(); ++s) snaps.back().push_back(std::as_const(*m.bus).servo(s).readout());
   }
   for (const auto& g : kServoGauges) {
     p.family(g.name, "gauge", g.help);

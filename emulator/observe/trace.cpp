@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "emulator/servo/servo.hpp"
 
@@ -83,8 +84,8 @@ std::string to_csv_row(const TraceRow& row) {
 }
 
 TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us) {
-  const servo::Servo& s = bus.servo(slot);
-  const servo::ServoSnapshot snap = s.snapshot();
+  const servo::Servo& s = std::as_const(bus).servo(slot);  // reading: the servos' timers stay as they are
+  const servo::ServoReadout snap = s.readout();
   const physics::JointReading& in = bus.plant().reading(slot);
   TraceRow r;
   r.t_us = t_us;

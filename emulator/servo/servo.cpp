@@ -76,10 +76,9 @@ void Servo::Impl::on_frame(const Frame& f, TimeUs now_us, const ReplyFn& reply) 
   }
 }
 
-ServoSnapshot Servo::Impl::snapshot() const {
-  ServoSnapshot s;
+ServoReadout Servo::Impl::readout() const {
+  ServoReadout s;
   s.id = session_id();
-  s.model = identity.model;
   s.serial = identity.serial;
   s.powered = state != PowerState::Off;
   s.power_state = state;
@@ -94,6 +93,13 @@ ServoSnapshot Servo::Impl::snapshot() const {
   s.temperature_dc = round_i32(sensors.case_temp_c * 10.0);
   s.led = session[param::kLed];
   s.led_blinking = led_blinking(last_now_us);
+  return s;
+}
+
+ServoSnapshot Servo::Impl::snapshot() const {
+  ServoSnapshot s;
+  static_cast<ServoReadout&>(s) = readout();
+  s.model = identity.model;
   s.session = session_map(session);
   s.eeprom = eeprom;
   return s;
@@ -164,6 +170,7 @@ void Servo::set_alias_id(std::optional<std::uint8_t> alias) { impl_->alias = ali
 void Servo::set_encoder_offset_ddeg(std::int32_t offset_ddeg) { impl_->encoder_offset_ddeg = offset_ddeg; }
 
 ServoSnapshot Servo::snapshot() const { return impl_->snapshot(); }
+ServoReadout Servo::readout() const { return impl_->readout(); }
 void Servo::set_event_hook(ServoEventFn fn) { impl_->event_hook = std::move(fn); }
 
 void Servo::set_stored_rc_mode(std::int32_t rc_mode) {

@@ -40,10 +40,10 @@ struct ServoTiming {
   TimeUs reply_latency_us = 150;  ///< from the end of a query to the earliest start of its reply
 };
 
-/// Everything the control API shows about one servo (GET /v1/servos/{id}).
-struct ServoSnapshot {
+/// What a servo reports now, without its configuration: cheap enough for
+/// every servo at every trace sample or metrics scrape.
+struct ServoReadout {
   std::uint8_t id = 0;                  ///< session ID (the one it answers to now)
-  std::string model;
   std::uint32_t serial = 0;
   bool powered = false;
   PowerState power_state = PowerState::Off;
@@ -58,6 +58,12 @@ struct ServoSnapshot {
   std::int32_t temperature_dc = 0;      ///< QT
   std::int32_t led = 0;                 ///< session LED colour 0–7
   bool led_blinking = false;            ///< the CLB mask selects the present status (or safe mode)
+};
+
+/// Everything the control API shows about one servo (GET /v1/servos/{id}):
+/// the readout, the model and the configuration.
+struct ServoSnapshot : ServoReadout {
+  std::string model;
   std::map<std::string, std::int32_t> session;  ///< session configuration values, by EEPROM key
   std::map<std::string, std::int32_t> eeprom;   ///< stored configuration values
 };
@@ -120,6 +126,8 @@ class Servo {
   /// State for the control API, as of the last frame/tick/control call (queries
   /// are answered from the same state).
   ServoSnapshot snapshot() const;
+  /// The same without model and configuration (traces, metrics).
+  ServoReadout readout() const;
 
   /// What the LSS button menu does (the emulator has no button): stores the
   /// operating mode in EEPROM, 0 = serial, 1 = RC position, 2 = RC wheel.

@@ -246,6 +246,7 @@ struct Servo::Impl {
 
   // -------------------------------------------------------------- snapshot
 
+  ServoReadout readout() const;
   ServoSnapshot snapshot() const;
 };
 
