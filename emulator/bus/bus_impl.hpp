@@ -290,6 +290,10 @@ struct Bus::Impl {
   Ticks servo_deadline(std::size_t i) const;
   /// The earliest servo timer (recomputed after servos_changed()).
   Ticks earliest_servo() const;
+  /// Calls fn(at, ev, index) for every pending deadline: the one list of what
+  /// can happen next, read by next_event and next_output.
+  template <class Fn>
+  void each_deadline(Fn&& fn) const;
   Next next_event() const;
   /// Earliest time a byte may leave for the host without new input (see Bus::next_output_us).
   Ticks next_output() const;

@@ -40,16 +40,21 @@ void Bus::Impl::servo_changed(std::size_t i) {
   }
 }
 
+template <class Fn>
+void Bus::Impl::each_deadline(Fn&& fn) const {
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    if (faults[i].active.expires_us) fn(ticks(*faults[i].active.expires_us), Ev::Expiry, i);
+    if (faults[i].next_noise != kNeverTicks) fn(faults[i].next_noise, Ev::Noise, i);
+  }
+  if (!host_rx.empty()) fn(host_rx.front().at, Ev::HostByte, std::size_t{0});
+  if (const Ticks d = earliest_servo(); d != kNeverTicks) fn(d, Ev::Tick, earliest_servo_slot);
+  if (any_powered()) fn(next_physics, Ev::Physics, std::size_t{0});
+  for (std::size_t i = 0; i < line.size(); ++i) fn(line[i].next_end(), Ev::TxByte, i);
+}
+
 Bus::Impl::Next Bus::Impl::next_event() const {
   Next n;
-  for (std::size_t i = 0; i < faults.size(); ++i) {
-    if (faults[i].active.expires_us) consider(n, ticks(*faults[i].active.expires_us), Ev::Expiry, i);
-    if (faults[i].next_noise != kNeverTicks) consider(n, faults[i].next_noise, Ev::Noise, i);
-  }
-  if (!host_rx.empty()) consider(n, host_rx.front().at, Ev::HostByte, 0);
-  if (const Ticks d = earliest_servo(); d != kNeverTicks) consider(n, d, Ev::Tick, earliest_servo_slot);
-  if (any_powered()) consider(n, next_physics, Ev::Physics, 0);
-  for (std::size_t i = 0; i < line.size(); ++i) consider(n, line[i].next_end(), Ev::TxByte, i);
+  each_deadline([&](Ticks at, Ev ev, std::size_t index) { consider(n, at, ev, index); });
   return n;
 }
 
@@ -60,13 +65,11 @@ Bus::Impl::Ticks Bus::Impl::next_output() const {
   // firmware latency after the frame's last byte at the earliest (delay
   // faults only add to it). A physics period never transmits.
   Ticks at = kNeverTicks;
-  for (const Tx& t : line) at = std::min(at, t.next_end());
-  if (!host_rx.empty()) at = std::min(at, host_rx.front().at + config.reply_latency_us * kTicksPerWireUs);
-  at = std::min(at, earliest_servo());
-  for (const auto& f : faults) {
-    if (f.active.expires_us) at = std::min(at, ticks(*f.active.expires_us));
-    at = std::min(at, f.next_noise);
-  }
+  each_deadline([&](Ticks when, Ev ev, std::size_t) {
+    if (ev == Ev::Physics) return;
+    if (ev == Ev::HostByte) when += config.reply_latency_us * kTicksPerWireUs;
+    at = std::min(at, when);
+  });
   return at;
 }
 
