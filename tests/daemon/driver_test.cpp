@@ -53,6 +53,39 @@ std::string chained_answer() {
   return s;
 }
 
+/// A reply byte: when it finished on the wire, and when the driver's wake-up handed it over.
+struct HandOver {
+  TimeUs finished = 0, handed = 0;
+};
+
+/// The driver's real-timing schedule played in virtual time until the wire is
+/// idle: wake at next_wake_us() (checked against the bus's next event and the
+/// deferral), run the bus to it. Returns every reply byte; counts the wake-ups.
+std::vector<HandOver> play_wake_schedule(Rig& r, int& wakes) {
+  struct Bytes : bus::BusObserver {
+    bus::EventMask events() const override { return bus::kByteEvents; }
+    void on_bytes(bus::Direction dir, std::span<const std::uint8_t> bytes, TimeUs at_us) override {
+      if (dir == bus::Direction::ServosToHost) out.insert(out.end(), bytes.size(), HandOver{at_us, 0});
+    }
+    std::vector<HandOver> out;
+  } seen;
+  r.bus->add_observer(&seen);
+  const daemon::DriverLimits limits;
+  std::size_t handed = 0;
+  while (!r.bus->wire_idle()) {
+    const TimeUs wake = r.driver->next_wake_us(), next = r.bus->next_event_us();
+    if (wake < next || wake > next + limits.defer_us) {  // before the next event, or an event run too late
+      ADD_FAILURE() << "wake-up at " << wake << " for the next event at " << next;
+      break;
+    }
+    r.bus->advance_to(wake);
+    ++wakes;
+    for (; handed < seen.out.size(); ++handed) seen.out[handed].handed = wake;
+  }
+  r.bus->remove_observer(&seen);
+  return seen.out;
+}
+
 }  // namespace
 
 TEST(Driver, FastTimingAnswersAChainedReadBeforeHostInputReturns) {
@@ -75,53 +108,24 @@ TEST(Driver, RealTimingKeepsTheWireOnTheClock) {
 }
 
 TEST(Driver, RealTimingHandsOverAReplysBytesInFewWakeUpsAndNoneLaterThanTheHold) {
-  // The driver's schedule played in virtual time: wake at next_wake_us(), run
-  // the bus to it, and see when each reply byte left against when it finished.
-  struct ReplyBytes : bus::BusObserver {
-    bus::EventMask events() const override { return bus::kByteEvents; }
-    void on_bytes(bus::Direction dir, std::span<const std::uint8_t> bytes, TimeUs at_us) override {
-      if (dir == bus::Direction::ServosToHost) finished.insert(finished.end(), bytes.size(), at_us);
-    }
-    std::vector<TimeUs> finished;
-  } replies;
   Rig r(bus::Timing::Real);
-  r.bus->add_observer(&replies);
-  const daemon::DriverLimits limits;
   r.write("#0QD0QC0QS0\r");  // 12 host bytes, then three replies (19 bytes) in a row: 31 wire events
   int wakes = 0;
-  std::size_t seen = 0;
-  while (!r.bus->wire_idle()) {
-    const TimeUs wake = r.driver->next_wake_us(), next = r.bus->next_event_us();
-    ASSERT_GE(wake, next);
-    ASSERT_LE(wake, next + limits.defer_us) << "no event runs later than the deferral";
-    r.bus->advance_to(wake);
-    ++wakes;
-    for (; seen < replies.finished.size(); ++seen)
-      EXPECT_LE(wake - replies.finished[seen], limits.output_hold_us) << "byte " << seen << " held too long";
-  }
-  EXPECT_EQ(replies.finished.size(), 19u);
+  const std::vector<HandOver> bytes = play_wake_schedule(r, wakes);
+  ASSERT_EQ(bytes.size(), 19u);
+  for (std::size_t i = 0; i < bytes.size(); ++i)
+    EXPECT_LE(bytes[i].handed - bytes[i].finished, daemon::DriverLimits{}.output_hold_us) << "byte " << i << " held too long";
   EXPECT_LE(wakes, 5) << "one wake-up per event would be 31";
 }
 
 TEST(Driver, RealTimingHoldsNoByteWhenTheNextIsFurtherAwayThanTheHold) {
   // At 115200 a byte lasts 86.8 µs, longer than the hold: each leaves at its own time.
-  struct ReplyBytes : bus::BusObserver {
-    bus::EventMask events() const override { return bus::kByteEvents; }
-    void on_bytes(bus::Direction dir, std::span<const std::uint8_t> bytes, TimeUs at_us) override {
-      if (dir == bus::Direction::ServosToHost) finished.insert(finished.end(), bytes.size(), at_us);
-    }
-    std::vector<TimeUs> finished;
-  } replies;
   Rig r(bus::Timing::Real, 115200);
-  r.bus->add_observer(&replies);
   r.write("#0QD\r");
-  std::size_t seen = 0;
-  while (!r.bus->wire_idle()) {
-    const TimeUs wake = r.driver->next_wake_us();
-    r.bus->advance_to(wake);
-    for (; seen < replies.finished.size(); ++seen) EXPECT_EQ(wake, replies.finished[seen]) << "byte " << seen;
-  }
-  EXPECT_EQ(seen, 6u);  // *0QD0\r
+  int wakes = 0;
+  const std::vector<HandOver> bytes = play_wake_schedule(r, wakes);
+  ASSERT_EQ(bytes.size(), 6u);  // *0QD0\r
+  for (std::size_t i = 0; i < bytes.size(); ++i) EXPECT_EQ(bytes[i].handed, bytes[i].finished) << "byte " << i;
 }
 
 TEST(Driver, FastTimingWakesAtTheNextEvent) {
