@@ -23,15 +23,9 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import bare_step_cpu, read_ready  # noqa: E402
+from bench_daemon import bare_step_cpu, proc_cpu_s, read_ready  # noqa: E402
 
 BEHIND = "behind real time"
-
-
-def cpu_s(pid):
-    with open("/proc/%d/stat" % pid) as f:
-        parts = f.read().rsplit(")", 1)[1].split()
-    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main():
@@ -61,9 +55,9 @@ def main():
         p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"))
         ready = read_ready(p, log_path, 60)
         ready_ms = (time.monotonic() - t0) * 1000
-        c0, w0 = cpu_s(p.pid), time.monotonic()
+        c0, w0 = proc_cpu_s(p.pid), time.monotonic()
         time.sleep(a.seconds)
-        c1, w1 = cpu_s(p.pid), time.monotonic()
+        c1, w1 = proc_cpu_s(p.pid), time.monotonic()
         daemon = (c1 - c0) / (w1 - w0)
         with urllib.request.urlopen(ready["control"] + "/v1/buses", timeout=10) as r:
             buses = json.loads(r.read().decode())

@@ -28,7 +28,7 @@ import urllib.request
 import serial
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "daemon"))
-from bench_daemon import read_ready  # noqa: E402
+from bench_daemon import proc_cpu_s, read_ready  # noqa: E402
 
 
 def run(binary, seconds, extra):
@@ -47,13 +47,8 @@ def run(binary, seconds, extra):
         if port.read_until(b"\r").endswith(b"\r"):
             break
 
-    def cpu():
-        with open("/proc/%d/stat" % p.pid) as f:
-            parts = f.read().rsplit(")", 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
-
     trips, lost = 0, 0
-    c0, t0 = cpu(), time.monotonic()
+    c0, t0 = proc_cpu_s(p.pid), time.monotonic()
     i = 0
     while time.monotonic() - t0 < seconds:
         port.write(b"#%dQD\r" % i)
@@ -63,7 +58,7 @@ def run(binary, seconds, extra):
             lost += 1
         i = (i + 1) % 251
     wall = time.monotonic() - t0
-    c1 = cpu()
+    c1 = proc_cpu_s(p.pid)
     with urllib.request.urlopen(ready["control"] + "/v1/bus", timeout=10) as r:
         bus = json.loads(r.read().decode())
     rt = bus.get("real_time", {})
