@@ -195,9 +195,11 @@ def wait_answering(port, servo_id=0, timeout=5.0):
     raise AssertionError("servo %d never answered within %.1f s" % (servo_id, timeout))
 
 
-def run_cli(*args, timeout=10.0):
-    """Runs lss-emu to completion (option errors, --help); returns (status, stdout, stderr)."""
-    p = subprocess.run([binary()] + list(args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
+def run_cli(*args, timeout=10.0, env=None):
+    """Runs lss-emu to completion (option errors, --help, ctl) with `env` added to the
+    environment; returns (status, stdout, stderr)."""
+    p = subprocess.run([binary()] + list(args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout,
+                       env=dict(os.environ, **(env or {})))
     return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")
 
 

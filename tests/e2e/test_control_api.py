@@ -10,7 +10,7 @@ import subprocess
 import tempfile
 import unittest
 
-from lss_harness import ControlDaemon as Daemon, binary, wait_until
+from lss_harness import ControlDaemon as Daemon, binary, run_cli, wait_until
 
 
 class ControlApi(unittest.TestCase):
@@ -175,9 +175,7 @@ class ControlApi(unittest.TestCase):
 
     def test_ctl_client(self):
         def ctl(*args):
-            p = subprocess.run([binary(), "ctl", "--control", self.d.url] + list(args),
-                               capture_output=True, text=True, timeout=20)
-            return p.returncode, p.stdout, p.stderr
+            return run_cli("ctl", "--control", self.d.url, *args, timeout=20)
         rc, out, _ = ctl("servos")
         self.assertEqual(rc, 0)
         self.assertIn("CURRENT_MA", out)

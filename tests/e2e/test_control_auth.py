@@ -6,11 +6,10 @@ Loopback only: --allow-remote is tested on 127.0.0.1."""
 
 import http.client
 import os
-import subprocess
 import tempfile
 import unittest
 
-from lss_harness import Daemon, binary, run_cli
+from lss_harness import Daemon, run_cli
 
 TOKEN = "t0k-e2e-0123456789abcdef"
 
@@ -52,10 +51,7 @@ class ControlAuth(unittest.TestCase):
         with Daemon("--control", "127.0.0.1:0", "--control-token-file", self.token_file, "--timing", "fast",
                     "--physics", "kinematic", boot_delay=0) as d:
             def ctl(*args, env=None):
-                p = subprocess.run([binary(), "ctl", "--control", d.ready["control"]] + list(args),
-                                   capture_output=True, text=True, timeout=10,
-                                   env=dict(os.environ, **(env or {})))
-                return p.returncode, p.stdout, p.stderr
+                return run_cli("ctl", "--control", d.ready["control"], *args, env=env)
 
             rc, _, err = ctl("servos")
             self.assertEqual(rc, 1, err)
