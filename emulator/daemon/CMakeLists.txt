@@ -1,7 +1,7 @@
 # emulator/daemon: options (CLI11 + TOML), logging, wiring, signals; the lss-emu executable.
 add_library(lss_daemon_options STATIC options.cpp option_input.cpp)
 target_include_directories(lss_daemon_options PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_daemon_options PUBLIC lss_io lss_protocol lss_servo_models CLI11::CLI11 PkgConfig::TOMLPP
+target_link_libraries(lss_daemon_options PUBLIC lss_io lss_protocol lss_servo_models CLI11::CLI11 lss_toml
                       Boost::headers)
 
 # EEPROM images persisted on a writer thread (unit-tested on its own).

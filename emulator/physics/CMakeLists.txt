@@ -13,7 +13,7 @@ add_library(lss_servo_models STATIC
   servo_model.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/servo_models_data.cpp)
 target_include_directories(lss_servo_models PUBLIC ${LSS_INCLUDE_ROOT})
-target_link_libraries(lss_servo_models PRIVATE PkgConfig::TOMLPP)
+target_link_libraries(lss_servo_models PRIVATE lss_toml)
 
 add_library(lss_physics STATIC
   mujoco_model.cpp
