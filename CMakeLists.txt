@@ -40,16 +40,6 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
-# toml++ is linked as Debian's shared library, except in the fuzz build: there it
-# is compiled from its headers into our objects, so libFuzzer gets coverage from
-# inside the TOML parser and ASan checks it (a shared library is neither).
-add_library(lss_toml INTERFACE)
-if(LSS_FUZZ)
-  target_include_directories(lss_toml INTERFACE ${TOMLPP_INCLUDE_DIRS})
-  target_compile_definitions(lss_toml INTERFACE TOML_HEADER_ONLY=1 TOML_SHARED_LIB=0)
-else()
-  target_link_libraries(lss_toml INTERFACE PkgConfig::TOMLPP)
-endif()
 # Build modes (scripts/test.sh, scripts/run.sh), never silent: benchmarks under
 # sanitizers would measure the sanitizers, so that combination is refused.
 if(LSS_SANITIZE AND LSS_BUILD_BENCH)

@@ -1,5 +1,17 @@
 # The emulator's layers, bottom to top (see ../shared/DESIGN.md "Layers"). Every
 # library is defined in its own folder; nothing here is optional.
+# lss_toml (toml_text.*): the one entry to toml++, under every layer that reads
+# TOML. Linked as Debian's shared library, except in the fuzz build: there it is
+# compiled from its headers into our objects, so libFuzzer gets coverage from
+# inside the TOML parser and ASan and UBSan check it (a shared library is neither).
+add_library(lss_toml STATIC toml_text.cpp)
+target_include_directories(lss_toml PUBLIC ${LSS_INCLUDE_ROOT})
+if(LSS_FUZZ)
+  target_include_directories(lss_toml PUBLIC ${TOMLPP_INCLUDE_DIRS})
+  target_compile_definitions(lss_toml PUBLIC TOML_HEADER_ONLY=1 TOML_SHARED_LIB=0)
+else()
+  target_link_libraries(lss_toml PUBLIC PkgConfig::TOMLPP)
+endif()
 add_subdirectory(physics)
 add_subdirectory(servo)
 add_subdirectory(bus)

@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-#include <toml++/toml.h>
+#include "emulator/toml_text.hpp"
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/json.hpp"
@@ -279,7 +279,7 @@ Scenario Scenario::parse(std::string_view text, std::string_view origin, std::sp
   if (buses.empty()) throw ScenarioError(std::string(origin) + ": no bus to run the scenario on");
   toml::table root;
   try {
-    root = toml::parse(text, origin);
+    root = parse_toml(text, origin);
   } catch (const toml::parse_error& e) {
     throw ScenarioError(std::string(origin) + ":" + std::to_string(e.source().begin.line) + ": invalid TOML: " +
                         escape_for_log(e.description(), 200));

@@ -22,7 +22,7 @@
 #include <sstream>
 
 #include <CLI/CLI.hpp>
-#include <toml++/toml.h>
+#include "emulator/toml_text.hpp"
 
 #include "emulator/bus/limits.hpp"
 #include "emulator/daemon/option_input.hpp"
@@ -458,7 +458,7 @@ std::string default_state_dir() {
 void load_config_text(std::string_view text, std::string_view origin, Options& opts) {
   toml::table root;
   try {
-    root = toml::parse(text, std::string(origin));
+    root = parse_toml(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": invalid TOML: "

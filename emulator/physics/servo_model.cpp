@@ -3,7 +3,7 @@
 // within a sane range; anything else is a PhysicsConfigError that says where.
 #include "emulator/physics/servo_model.hpp"
 
-#include <toml++/toml.h>
+#include "emulator/toml_text.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -105,7 +105,7 @@ void read_entries(const toml::table& entries, const KeySpec<Record> (&specs)[N],
 ServoModelTable ServoModelTable::parse(std::string_view toml_text, std::string_view origin) {
   toml::table root;
   try {
-    root = toml::parse(toml_text, origin);
+    root = parse_toml(toml_text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream what;
     what << e.description() << " at line " << e.source().begin.line << ", column " << e.source().begin.column;

@@ -146,6 +146,10 @@ TEST(ScenarioParse, StructureErrors) {
   EXPECT_EQ(error_of("[[events]]\nat_s = 1\n"), "s.toml: unknown top-level key 'events' (a scenario is a list of [[event]] tables)");
   EXPECT_NE(error_of("[[event]\n").find("s.toml:1: invalid TOML"), std::string::npos);
   EXPECT_NE(error_of(std::string("\xff\xfe\x00", 3)).find("invalid TOML"), std::string::npos);
+  // Found by fuzz_front_ends: valid TOML that toml++ 3.3.0 cannot read (emulator/toml_text.hpp).
+  EXPECT_NE(error_of("[[event]]\nat_s = 1\nname = \"\"\"a \\\n  \xC2\xA7\"\"\"\n").find("s.toml:4: invalid TOML: "
+                                                                                     "a non-ASCII character first after"),
+            std::string::npos);
 }
 
 TEST(ScenarioParse, NamesAreUniqueAndRemovalComesLater) {

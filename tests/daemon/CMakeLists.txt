@@ -9,3 +9,5 @@ lss_add_unit_test(daemon_write_behind_store_test SOURCES write_behind_store_test
   LIBS lss_write_behind_store lss_eeprom_store)
 # The bus driver's synchronous hand-over (fast timing finishes a burst at once).
 lss_add_unit_test(daemon_driver_test SOURCES driver_test.cpp LIBS lss_daemon lss_kinematic_plant lss_eeprom_store)
+# The guard in front of toml++ (emulator/toml_text.*).
+lss_add_unit_test(daemon_toml_text_test SOURCES toml_text_test.cpp LIBS lss_toml)

@@ -201,6 +201,8 @@ INSTANTIATE_TEST_SUITE_P(
                       BadTomlCase{"[[servo]]\nid = 1\neeprom = { colour = 3 }", "servo[0].eeprom.colour", "unknown EEPROM key"},
                       BadTomlCase{"[[servo]]\nid = 1\neeprom = { led = \"red\" }", "servo[0].eeprom.led", "expected an integer"},
                       BadTomlCase{"this is not toml", "test.toml:1", "invalid TOML"},
+                      // Found by fuzz_front_ends: toml++ 3.3.0 meets undefined behaviour here (emulator/toml_text.hpp).
+                      BadTomlCase{"ambient_dc = 250 \xC2\xB0" "C", "test.toml:1:18: invalid TOML", "non-ASCII character"},
                       BadTomlCase{"log_level = \"loud\"", "log_level", "expected one of"},
                       // Found by fuzz_front_ends: a quoted key or a string value may hold a line break.
                       BadTomlCase{"\"col\\nour\" = 1", "col\\nour", "unknown key"},
