@@ -1,5 +1,6 @@
 // Record file encoding and checking (see record_format.hpp and docs/replay.md).
 #include "emulator/observe/record_format.hpp"
+#include "emulator/observe/json_bytes.hpp"
 
 #include <array>
 #include <cstdio>
@@ -91,25 +92,8 @@ std::string hex8(std::uint32_t v) {
 }
 
 std::string bytes_json(std::span<const std::uint8_t> bytes) {
-  std::string s = "\"";
-  for (std::uint8_t b : bytes) {
-    switch (b) {
-      case '\r': s += "\\r"; break;
-      case '\n': s += "\\n"; break;
-      case '\t': s += "\\t"; break;
-      case '"': s += "\\\""; break;
-      case '\\': s += "\\\\"; break;
-      default:
-        if (b >= 0x20 && b < 0x7F) {
-          s += static_cast<char>(b);
-        } else {
-          char buf[7];
-          std::snprintf(buf, sizeof buf, "\\u%04x", b);
-          s += buf;
-        }
-    }
-  }
-  s += '"';
+  std::string s;
+  append_bytes_json(s, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   return s;
 }
 

@@ -36,6 +36,7 @@ std::string hex8(std::uint32_t v);
 
 /// Bytes as a pure-ASCII JSON string literal (quotes included): printable
 /// ASCII as is, `\r` `\n` `\t` `\"` `\\` escaped, every other byte as \u00XX.
+/// (The writer is append_bytes_json, json_bytes.hpp, which the sniffer uses too.)
 std::string bytes_json(std::span<const std::uint8_t> bytes);
 /// The inverse on a parsed JSON string: each code point must be < 256.
 /// nullopt when one is not.

@@ -2,6 +2,7 @@
 // allocation beyond the line), text lines aligned in columns, and JSON lines
 // parsed back with nlohmann for `lss-emu sniff FILE`.
 #include "emulator/observe/sniff_record.hpp"
+#include "emulator/observe/json_bytes.hpp"
 #include "protocol/printable.hpp"
 
 #include <array>
@@ -36,31 +37,6 @@ constexpr std::array<KindName, 12> kKindNames = {{
 
 bool is_frame(SniffKind k) { return k == SniffKind::Host || k == SniffKind::Servo; }
 
-void append_json_string(std::string& out, std::string_view s) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  out += '"';
-  for (char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\r': out += "\\r"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        // Control bytes and bytes ≥ 0x80 (not text on this wire) as \u00XX: the line stays valid UTF-8.
-        if (c < 0x20 || c >= 0x7f) {
-          out += "\\u00";
-          out += kHex[c >> 4];
-          out += kHex[c & 15];
-        } else {
-          out += ch;
-        }
-    }
-  }
-  out += '"';
-}
-
 void append_int(std::string& out, std::int64_t v) {
   std::array<char, 24> buf;
   auto [p, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
@@ -77,13 +53,13 @@ void json_frame_fields(std::string& out, const SniffRecord& r) {
   field(out, "id");
   if (r.id) append_int(out, *r.id); else out += "null";
   field(out, "cmd");
-  append_json_string(out, r.cmd);
+  append_bytes_json(out, r.cmd);
   field(out, "value");
   if (r.value) append_int(out, *r.value);
-  else if (!r.value_text.empty()) append_json_string(out, r.value_text);
+  else if (!r.value_text.empty()) append_bytes_json(out, r.value_text);
   else out += "null";
   field(out, "raw");
-  append_json_string(out, r.raw);
+  append_bytes_json(out, r.raw);
   if (r.kind == SniffKind::Servo) {
     field(out, "latency_us");
     if (r.latency_us) append_int(out, *r.latency_us); else out += "null";
@@ -116,14 +92,14 @@ void json_event_fields(std::string& out, const SniffRecord& r) {
     case SniffKind::FaultExpired:
     case SniffKind::FaultRemoved:
       field(out, "fault");
-      append_json_string(out, r.fault);
+      append_bytes_json(out, r.fault);
       field(out, "kind");
-      append_json_string(out, r.fault_kind);
+      append_bytes_json(out, r.fault_kind);
       field(out, "id");
       if (r.id) append_int(out, *r.id); else out += "null";
       if (r.kind == SniffKind::Fault) {
         field(out, "raw");
-        append_json_string(out, r.raw);
+        append_bytes_json(out, r.raw);
       }
       break;
     case SniffKind::Power:
@@ -144,7 +120,7 @@ void json_event_fields(std::string& out, const SniffRecord& r) {
       field(out, "reason");
       append_int(out, r.reason);
       field(out, "reason_text");
-      append_json_string(out, safe_reason_text(r.reason));
+      append_bytes_json(out, safe_reason_text(r.reason));
       break;
     case SniffKind::Host:
     case SniffKind::Servo:
@@ -238,14 +214,14 @@ std::string to_json_line(const SniffRecord& r) {
   out += iso8601_utc(r.wall_us);
   out += '"';
   field(out, "bus");
-  append_json_string(out, r.bus);
+  append_bytes_json(out, r.bus);
   if (is_frame(r.kind)) {
     field(out, "dir");
     out += r.kind == SniffKind::Host ? "\"host\"" : "\"servo\"";
     json_frame_fields(out, r);
   } else {
     field(out, "event");
-    append_json_string(out, sniff_kind_name(r.kind));
+    append_bytes_json(out, sniff_kind_name(r.kind));
     json_event_fields(out, r);
   }
   out += '}';
