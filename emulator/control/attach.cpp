@@ -63,11 +63,7 @@ void attach(daemon::App& app) {
       const daemon::DriverStats& st = app.driver_stats(i);
       const daemon::LatenessHistogram& late = st.reply_byte_late;
       RealTimeReport r;
-      r.wakeups = st.wakeups;
-      r.resyncs = st.resyncs;
-      r.lost_us = st.lost_us;
-      r.max_lag_us = st.max_lag_us;
-      r.late_ticks = st.late_ticks;
+      static_cast<observe::RealTimeCounters&>(r) = st;  // the driver's counters, whole
       r.reply_bytes = late.count();
       r.reply_byte_late_p50_us = late.percentile_us(0.50);
       r.reply_byte_late_p90_us = late.percentile_us(0.90);

@@ -98,11 +98,7 @@ struct ObserveRoutes::Impl : std::enable_shared_from_this<ObserveRoutes::Impl> {
       app.sync_now_us(i);  // the counters and gauges of now
       const daemon::DriverStats& st = app.driver_stats(i);
       observe::RealTimeFigures& rt = rts[i];
-      rt.wakeups = st.wakeups;
-      rt.resyncs = st.resyncs;
-      rt.lost_us = st.lost_us;
-      rt.max_lag_us = st.max_lag_us;
-      rt.late_ticks = st.late_ticks;
+      static_cast<observe::RealTimeCounters&>(rt) = st;  // the driver's counters, whole
       for (TimeUs le : observe::lateness_bucket_bounds_us())
         rt.late_buckets.emplace_back(le, st.reply_byte_late.count_below_us(le));
       rt.late_count = st.reply_byte_late.count();

@@ -13,6 +13,7 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/bus/faults.hpp"
+#include "emulator/observe/real_time.hpp"
 #include "emulator/servo/servo.hpp"
 #include "emulator/time.hpp"
 
@@ -36,12 +37,7 @@ struct EnvironmentChange {
 /// How the daemon keeps real time on a bus (GET /v1/bus "real_time"). Reply
 /// byte lateness: when the daemon handed a servo→host byte to the endpoints
 /// minus when it finished on the modelled wire, i.e. what the emulator adds.
-struct RealTimeReport {
-  std::uint64_t wakeups = 0;
-  std::uint64_t resyncs = 0;       ///< times the bus fell > 250 ms behind and gave the lag up
-  TimeUs lost_us = 0;              ///< virtual time given up by those re-syncs
-  TimeUs max_lag_us = 0;           ///< worst lag behind the clock at a wake-up
-  std::uint64_t late_ticks = 0;    ///< physics periods run > 1 ms after their wall-clock due time
+struct RealTimeReport : observe::RealTimeCounters {
   std::uint64_t reply_bytes = 0;   ///< bytes the lateness figures cover
   TimeUs reply_byte_late_p50_us = 0;
   TimeUs reply_byte_late_p90_us = 0;

@@ -20,6 +20,7 @@
 #include "emulator/bus/bus.hpp"
 #include "emulator/daemon/lateness.hpp"
 #include "emulator/io/asio.hpp"
+#include "emulator/observe/real_time.hpp"
 #include "emulator/time.hpp"
 
 namespace lss::physics {
@@ -42,7 +43,7 @@ struct DriverLimits {
   TimeUs fast_lookahead_us = 1'000;
   /// A physics period that runs more than this after the time the driver
   /// meant to run it (its wall-clock due time plus the deferral below) is
-  /// counted late (DriverStats::late_ticks): it missed its 1 ms slot.
+  /// counted late (RealTimeCounters::late_ticks): it missed its 1 ms slot.
   TimeUs late_tick_us = 1'000;
   /// A MuJoCo bus (ThreadedPlant) steps on the I/O thread once the host has
   /// been quiet this long and the wire is idle, and on its physics thread
@@ -67,15 +68,8 @@ struct DriverLimits {
 };
 
 /// Counters of the driver (benchmarks, logs).
-struct DriverStats {
-  std::uint64_t wakeups = 0;
-  std::uint64_t resyncs = 0;
-  TimeUs lost_us = 0;          ///< virtual time given up by re-syncs
-  TimeUs max_lag_us = 0;       ///< worst lag seen at a wake-up
-  /// Physics periods run more than DriverLimits::late_tick_us after their
-  /// wall-clock due time plus the deferral (of BusCounters::physics_ticks; periods a re-sync
-  /// gives up are in lost_us instead).
-  std::uint64_t late_ticks = 0;
+/// The driver's counters (reported whole by GET /v1/bus and /metrics) and more.
+struct DriverStats : observe::RealTimeCounters {
   /// Times the physics steps moved to the I/O thread (host quiet) and back (host talking).
   std::uint64_t steps_moved_inline = 0, steps_moved_to_worker = 0;
   /// Every servo→host byte: when it was handed to the endpoints minus when it

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "emulator/bus/bus.hpp"
+#include "emulator/observe/real_time.hpp"
 
 namespace lss::observe {
 
@@ -33,13 +34,9 @@ class PromText {
   std::string out_;
 };
 
-/// How the real-time driver of a bus keeps time (the daemon fills it).
-struct RealTimeFigures {
-  std::uint64_t wakeups = 0;
-  std::uint64_t resyncs = 0;       ///< times the bus fell too far behind and skipped ahead
-  TimeUs lost_us = 0;              ///< virtual time given up by re-syncs
-  TimeUs max_lag_us = 0;           ///< worst lag behind the clock at a wake-up
-  std::uint64_t late_ticks = 0;    ///< physics periods run > 1 ms after their wall-clock due time
+/// How the real-time driver of a bus keeps time (the daemon fills it): its
+/// counters and its reply-byte lateness as the histogram /metrics exposes.
+struct RealTimeFigures : RealTimeCounters {
   /// Reply bytes handed to the endpoints after their wire time: cumulative
   /// count at or below each upper bound (µs), ascending; plus count and sum.
   std::vector<std::pair<TimeUs, std::uint64_t>> late_buckets;
