@@ -7,6 +7,7 @@
 
 #include <limits>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -98,7 +99,13 @@ struct Case {
   std::size_t row;
 };
 
+// gtest prints a parameter in the test listing: "LSS-HT1 ipe", not its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.model << ' ' << kParams[c.row].key; }
+
+// Every row of every model; the rows with action letters; the rows with config letters.
 class ParameterRow : public ::testing::TestWithParam<Case> {};
+class ActionRow : public ParameterRow {};
+class ConfigRow : public ParameterRow {};
 
 TEST_P(ParameterRow, FactoryValueAndMaps) {
   const auto& [model, row] = GetParam();
@@ -118,10 +125,9 @@ TEST_P(ParameterRow, FactoryValueAndMaps) {
   }
 }
 
-TEST_P(ParameterRow, ActionSetsTheSessionOnly) {
+TEST_P(ActionRow, SetsTheSessionOnly) {
   const auto& [model, row] = GetParam();
   const ParamSpec& p = kParams[row];
-  if (p.action.empty()) GTEST_SKIP() << "no action letters";
   const std::int32_t def = factory_of(row, model);
   const std::int32_t v = other_value(p, def);
   MemoryEepromStore store;
@@ -135,10 +141,9 @@ TEST_P(ParameterRow, ActionSetsTheSessionOnly) {
   EXPECT_EQ(again.read(p, 0), def);
 }
 
-TEST_P(ParameterRow, ConfigStoresAndSurvivesARestart) {
+TEST_P(ConfigRow, StoresAndSurvivesARestart) {
   const auto& [model, row] = GetParam();
   const ParamSpec& p = kParams[row];
-  if (p.config.empty()) GTEST_SKIP() << "no config letters";
   const std::int32_t def = factory_of(row, model);
   const std::int32_t v = other_value(p, def);
   MemoryEepromStore store;
@@ -178,10 +183,9 @@ TEST_P(ParameterRow, OutOfRangeFollowsTheRule) {
   }
 }
 
-TEST_P(ParameterRow, ConfigWithoutAValue) {
+TEST_P(ConfigRow, WithoutAValue) {
   const auto& [model, row] = GetParam();
   const ParamSpec& p = kParams[row];
-  if (p.config.empty()) GTEST_SKIP() << "no config letters";
   MemoryEepromStore store;
   Bench b(store, model);
   const std::int32_t def = factory_of(row, model);
@@ -193,10 +197,11 @@ TEST_P(ParameterRow, ConfigWithoutAValue) {
   EXPECT_EQ(b.read(p, 1), stores && !p.action.empty() ? v : def);
 }
 
-std::vector<Case> every_row_and_model() {
+std::vector<Case> rows_of_every_model(bool (*wanted)(const ParamSpec&)) {
   std::vector<Case> out;
   for (const char* model : {"LSS-ST1", "LSS-HS1", "LSS-HT1"})
-    for (std::size_t i = 0; i < kParams.size(); ++i) out.push_back({model, i});
+    for (std::size_t i = 0; i < kParams.size(); ++i)
+      if (wanted(kParams[i])) out.push_back({model, i});
   return out;
 }
 
@@ -207,7 +212,14 @@ std::string case_name(const ::testing::TestParamInfo<Case>& i) {
   return s;
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryRow, ParameterRow, ::testing::ValuesIn(every_row_and_model()), case_name);
+INSTANTIATE_TEST_SUITE_P(EveryRow, ParameterRow,
+                         ::testing::ValuesIn(rows_of_every_model([](const ParamSpec&) { return true; })), case_name);
+INSTANTIATE_TEST_SUITE_P(EveryRow, ActionRow,
+                         ::testing::ValuesIn(rows_of_every_model([](const ParamSpec& p) { return !p.action.empty(); })),
+                         case_name);
+INSTANTIATE_TEST_SUITE_P(EveryRow, ConfigRow,
+                         ::testing::ValuesIn(rows_of_every_model([](const ParamSpec& p) { return !p.config.empty(); })),
+                         case_name);
 
 TEST(ParameterTable, EveryLetteredFormIsACommandRowOfItsParameter) {
   for (std::size_t i = 0; i < kParams.size(); ++i) {
