@@ -26,31 +26,30 @@ class Scan {
       const char c = s_[i_];
       switch (in) {
         case In::Code:
-          if (!is_ascii(c))
-            refuse("a non-ASCII character outside a string or a comment (TOML allows them only there)");
-          if (c == '#') in = In::Comment;
-          else if (c == '"') in = opens_triple('"') ? In::MultiBasic : In::Basic;
-          else if (c == '\'') in = opens_triple('\'') ? In::MultiLiteral : In::Literal;
+          in = code(c);
           break;
         case In::Comment:
-          if (c == '\n') in = In::Code;
+          if (c == '\n') {
+            in = In::Code;
+            code(c);
+          }
           break;
         case In::Basic:
           if (c == '\\' && i_ + 1 < s_.size() && s_[i_ + 1] != '\n') step();  // an escape: \" does not close
-          else if (c == '"' || c == '\n') in = In::Code;
+          else if (c == '"' || c == '\n') in = end_of_string(c);
           break;
         case In::Literal:
-          if (c == '\'' || c == '\n') in = In::Code;
+          if (c == '\'' || c == '\n') in = end_of_string(c);
           break;
         case In::MultiBasic:
           if (c == '\\') {
             escape_in_multi_line();
             continue;
           }
-          if (closes_triple('"')) in = In::Code;
+          if (closes_triple('"')) in = end_of_string('"');
           break;
         case In::MultiLiteral:
-          if (closes_triple('\'')) in = In::Code;
+          if (closes_triple('\'')) in = end_of_string('\'');
           break;
       }
       step();
@@ -58,6 +57,67 @@ class Scan {
   }
 
  private:
+  // A character outside strings and comments. A quote opens a string only
+  // where TOML has a string token, as toml++ reads it: first in a key or a
+  // value. Elsewhere (`x = 1"`) toml++ reads it as part of a bare value and
+  // goes on testing the characters after it, so they count as outside.
+  In code(char c) {
+    if (!is_ascii(c)) refuse("a non-ASCII character outside a string or a comment (TOML allows them only there)");
+    if (c == ' ' || c == '\t' || c == '\r') return In::Code;
+    const char before = last_;
+    last_ = c;
+    switch (c) {
+      case '\n':
+        if (nest_.empty()) {
+          key_side_ = true;
+          in_header_ = false;
+        }
+        return In::Code;
+      case '#':
+        return In::Comment;
+      case '=':
+        key_side_ = false;
+        return In::Code;
+      case '[':
+        if (key_side_ && nest_.empty() && (before == '\n' || (before == '[' && in_header_))) {
+          in_header_ = true;  // [table] or [[array of tables]]
+        } else {
+          nest_.push_back('[');
+          key_side_ = false;
+        }
+        return In::Code;
+      case '{':
+        nest_.push_back('{');
+        key_side_ = true;
+        return In::Code;
+      case ']':
+      case '}':
+        if (!nest_.empty() && nest_.back() == (c == ']' ? '[' : '{')) nest_.pop_back();
+        if (!nest_.empty() || c == '}') key_side_ = false;
+        return In::Code;
+      case ',':
+        key_side_ = !nest_.empty() && nest_.back() == '{';
+        return In::Code;
+      case '"':
+      case '\'': {
+        const bool token_start =
+            before == '\n' || before == '=' || before == '[' || before == ',' || before == '{' || (before == '.' && key_side_);
+        if (!token_start) return In::Code;
+        if (c == '"') return opens_triple('"') ? In::MultiBasic : In::Basic;
+        return opens_triple('\'') ? In::MultiLiteral : In::Literal;
+      }
+      default:
+        return In::Code;
+    }
+  }
+
+  // A string ends at its closing quote (or, unterminated, at a line break).
+  In end_of_string(char c) {
+    if (c == '\n') return code(c);
+    last_ = '"';
+    return In::Code;
+  }
+
   // Past s_[i_], keeping the line and the column (in code points, as toml++ counts).
   void step() {
     if (s_[i_] == '\n') {
@@ -109,6 +169,10 @@ class Scan {
   std::string_view s_;
   std::string origin_;
   std::size_t i_ = 0;
+  char last_ = '\n';       ///< the last character outside strings that is not a space or a tab; '\n' at a line start
+  bool key_side_ = true;   ///< before the '=' of a key/value (or in a table header)
+  bool in_header_ = false;
+  std::string nest_;       ///< the open arrays '[' and inline tables '{' of the value being read
   toml::source_index line_ = 1;
   toml::source_index col_ = 1;
 };

@@ -52,6 +52,12 @@ TEST(TomlText, RefusesANonAsciiCharacterOutsideStringsAtItsLineAndColumn) {
   EXPECT_TRUE(guard("temp" + kDegree + " = 1\n"));
   EXPECT_TRUE(guard("[bus" + kDegree + "]\n"));
   EXPECT_TRUE(guard("x = [1, " + kDegree + "]\n"));
+  // A quote inside a bare value opens no string: toml++ reads on to the next
+  // terminator, testing each character (found by fuzz_front_ends: `mv = 1"...`).
+  for (const std::string& doc : {"mv = 1\"" + kDegree + "\"\n", "x = 1.\"" + kDegree + "\"\n",
+                                 "x = true\"" + kDegree + "\"\n", "x = \"a\"\"" + kDegree + "\"\n",
+                                 "x = [1\"" + kDegree + "\"]\n"})
+    EXPECT_TRUE(guard(doc)) << doc;
 }
 
 TEST(TomlText, ColumnsCountCodePointsAsTomlDoes) {
@@ -73,6 +79,12 @@ TEST(TomlText, LetsThroughNonAsciiInStringsCommentsAndQuotedKeys) {
            "s = \"\"\"a\\\\\"\"\"\nt = '" + kDegree + "'\n",  // an escaped backslash before the end
            "s = \"\"\"a \\\n   b" + kDegree + "\"\"\"\n",     // ASCII first after the line-ending backslash
            "\xEF\xBB\xBFx = \"" + kDegree + "\"\n",          // a byte order mark
+           // Quoted keys and strings wherever TOML has them.
+           "a.\"b" + kDegree + "\" = 1\nc . 'd" + kDegree + "' = 2\n1.\"e" + kDegree + "\" = 3\n",
+           "[a.\"b" + kDegree + "\"]\nx = 1\n[[\"t" + kDegree + "\"]]\n[['u" + kDegree + "'.v]]\n",
+           "x = { \"k" + kDegree + "\" = 1, 'l' = \"v" + kDegree + "\", m = { n = '" + kDegree + "' } }\n",
+           "y = [ \"a" + kDegree + "\",\n  'b" + kDegree + "', # c" + kDegree + "\n  \"c\" ]\nz = [[\"" + kDegree +
+               "\"], [ '" + kDegree + "' ]]\n",
        }) {
     EXPECT_FALSE(guard(doc)) << doc << ": " << guard(doc)->what;
     EXPECT_NO_THROW(parse_toml(doc, "t.toml")) << doc;
@@ -121,8 +133,10 @@ TEST(TomlText, NeverRefusesWhatTomlAcceptsOutsideTheDocumentedCase) {
   }
   EXPECT_GT(refused, 0);
   // In strings, comments and quoted keys it lets every one through.
-  const std::vector<std::string> held = {"a = \"@\"\n",   "a = '@'\n",   "# @\na = 1\n", "a = \"\"\"\n@\"\"\"\n",
-                                         "a = '''@'''\n", "\"@\" = 1\n", "a = 1 # @\n",  "a = [\"x\", # @\n]\n"};
+  const std::vector<std::string> held = {"a = \"@\"\n",    "a = '@'\n",    "# @\na = 1\n",     "a = \"\"\"\n@\"\"\"\n",
+                                         "a = '''@'''\n",  "\"@\" = 1\n",  "a = 1 # @\n",      "a = [\"x\", # @\n]\n",
+                                         "a.\"@\" = 1\n",  "[t.'@']\n",    "x = { \"@\" = 1 }\n", "y = [\n\"@\"]\n",
+                                         "z = [1, '@']\n"};
   for (const char32_t c : points) {
     for (const std::string& d : held) {
       std::string doc = d;
