@@ -1,4 +1,4 @@
-# fuzz/: libFuzzer targets (parser, bus, front ends). With LSS_FUZZ (clang,
+# fuzz/: libFuzzer targets (parser, bus, front ends, RFC 2217's Telnet session). With LSS_FUZZ (clang,
 # scripts/fuzz.sh) they link libFuzzer under ASan+UBSan; otherwise each links
 # replay_main.cpp and a test replays the seed corpus built from the transcripts
 # and the docs' TOML examples (fuzz/make_seeds.py), so the targets never rot.
@@ -12,10 +12,11 @@ add_custom_command(OUTPUT ${LSS_FUZZ_SEEDS}/stamp
   COMMENT "fuzz: seed corpus from the transcripts and the docs")
 add_custom_target(fuzz_seeds ALL DEPENDS ${LSS_FUZZ_SEEDS}/stamp)
 
-set(LSS_FUZZ_TARGETS parser bus front_ends)
+set(LSS_FUZZ_TARGETS parser bus front_ends rfc2217)
 set(LSS_FUZZ_LIBS_parser lss_protocol)
 set(LSS_FUZZ_LIBS_bus lss_bus)
 set(LSS_FUZZ_LIBS_front_ends lss_control lss_daemon_options lss_bus)
+set(LSS_FUZZ_LIBS_rfc2217 lss_io)
 # Inputs that once broke an invariant are replayed with the seeds: fuzz/regressions/<target>/.
 
 foreach(t ${LSS_FUZZ_TARGETS})

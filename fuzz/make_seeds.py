@@ -2,7 +2,8 @@
 """Builds the fuzz targets' seed corpora: OUT/parser, OUT/bus from the golden
 transcripts (tests/transcripts/*.lss: host bytes, their times, power, supply),
 OUT/front_ends from the TOML examples in README.md and docs/*.md (scenario and
-config files) and a few control API requests. Usage: make_seeds.py OUT"""
+config files) and a few control API requests, OUT/rfc2217 a few RFC 2217
+client sessions. Usage: make_seeds.py OUT"""
 
 import glob
 import os
@@ -106,9 +107,30 @@ API_SEEDS = [
 ]
 
 
+# RFC 2217 clients (first byte: bus baud 115200, server greeted first; chunks): a
+# pyserial-like negotiation, baud changes around data, IAC doubling, every
+# com-port command and SET-CONTROL query, a subnegotiation left open.
+IAC, SB, SE, WILL, WONT, DO, DONT, COM = 255, 250, 240, 251, 252, 253, 254, 44
+
+
+def sub(cmd, value=b""):
+    return bytes([IAC, SB, COM, cmd]) + value.replace(bytes([IAC]), bytes([IAC, IAC])) + bytes([IAC, SE])
+
+
+RFC2217_SEEDS = [
+    bytes([IAC, WILL, COM, IAC, DO, 0, IAC, WILL, 0, IAC, DO, 3, IAC, WILL, 3]) + sub(1, (115200).to_bytes(4, "big"))
+    + sub(2, b"\x08") + sub(3, b"\x01") + sub(4, b"\x01") + sub(5, b"\x01") + b"#1QD\r",
+    sub(1, (9600).to_bytes(4, "big")) + b"#254QID\r" + sub(1, (921600).to_bytes(4, "big")) + b"#1QD\r",
+    b"#1D\xff\xff100\r" + bytes([IAC, IAC]) + b"x" + bytes([IAC, 241, IAC, 246]),
+    b"".join(sub(c) for c in range(13)) + b"".join(sub(5, bytes([v])) for v in range(20)),
+    sub(12, b"\x01") + sub(12, b"\x03") + sub(8) + sub(9) + sub(11, b"\x00") + sub(7),
+    bytes([IAC, SB, COM, 1, 0, 1]) + bytes([IAC, WILL, 1]) + b"#1QD\r" + bytes([IAC, DONT, 0, IAC, WONT, 3]),
+]
+
+
 def main():
     out = sys.argv[1]
-    for d in ("parser", "bus", "front_ends"):
+    for d in ("parser", "bus", "front_ends", "rfc2217"):
         os.makedirs(os.path.join(out, d), exist_ok=True)
     for path in sorted(glob.glob(os.path.join(ROOT, "tests", "transcripts", "*.lss"))):
         name = os.path.splitext(os.path.basename(path))[0]
@@ -121,6 +143,8 @@ def main():
         open(os.path.join(out, "front_ends", "toml-%d" % i), "wb").write(kind + block.encode())
     api = b"\x00" + b"".join(bytes([sel, len(body)]) + body for sel, body in API_SEEDS)
     open(os.path.join(out, "front_ends", "api"), "wb").write(api)
+    for i, seed in enumerate(RFC2217_SEEDS):
+        open(os.path.join(out, "rfc2217", "client-%d" % i), "wb").write(bytes([4 | 1]) + seed)
 
 
 if __name__ == "__main__":

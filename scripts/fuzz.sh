@@ -9,7 +9,7 @@
 #                               the corpus kept in build-fuzz/corpus/<target>/ and grown run to run
 #   scripts/fuzz.sh --ci        the test suite's leg: seed 1, a fixed number of executions per
 #                               target, a fresh corpus: the same inputs on every machine, so a
-#                               commit that passes here passes in CI (about 90 s on 2 cores)
+#                               commit that passes here passes in CI (about 2 min on 2 cores)
 #   LSS_FUZZ_JOBS=N             targets run in parallel (default 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,12 +19,12 @@ ci=0
 seconds=20
 if [ "${1:-}" = --ci ]; then ci=1; elif [ -n "${1:-}" ]; then seconds="$1"; fi
 # --ci executions per target: about 30 s each at the rates of docs/reliability.md.
-declare -A ci_runs=([parser]=600000 [bus]=50000 [front_ends]=50000)
+declare -A ci_runs=([parser]=600000 [bus]=50000 [front_ends]=50000 [rfc2217]=200000)
 
 scripts/setup.sh
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLSS_FUZZ=ON \
   -DLSS_BUILD_BENCH=OFF -DLSS_UNIT_ONLY=ON >/dev/null
-targets=(parser bus front_ends)
+targets=(parser bus front_ends rfc2217)
 cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}" fuzz_seeds
 
 run_one() {
