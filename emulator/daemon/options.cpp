@@ -112,35 +112,48 @@ LoadOptions parse_load(const Input& in, LoadOptions base) {
   return base;
 }
 
+// The keys of a [[servo]] entry, one row each.
+struct ServoField {
+  std::string_view key;
+  void (*read)(const Input& e, ServoOptions& s);
+};
+constexpr std::array<ServoField, 6> kServoFields = {{
+    {"id", [](const Input& e, ServoOptions& s) { s.id = static_cast<std::uint8_t>(in_range(e, as_int(e), 0, max_bus_id())); }},
+    {"model", [](const Input& e, ServoOptions& s) { s.model = as_model(e); }},
+    {"serial",
+     [](const Input& e, ServoOptions& s) { s.serial = static_cast<std::uint32_t>(in_range(e, as_int(e), 1, 2'000'000'000)); }},
+    {"eeprom",
+     [](const Input& e, ServoOptions& s) {
+       for (const auto& [ek, ev] : as_table(e)) {
+         const Input ee = e.child(ek.str(), ev);
+         const auto& keys = servo::key::kAll;
+         if (std::find(keys.begin(), keys.end(), ek.str()) == keys.end())
+           ee.fail("unknown EEPROM key (known: " + join(keys) + ")");
+         s.eeprom[std::string(ek.str())] = static_cast<std::int32_t>(in_range(ee, as_int(ee), INT32_MIN, INT32_MAX));
+       }
+     }},
+    {"load", [](const Input& e, ServoOptions& s) { s.load = parse_load(e, LoadOptions{}); }},
+    {"joint",
+     [](const Input& e, ServoOptions& s) {
+       s.joint = as_string(e);
+       if (s.joint.empty()) e.fail("a joint name (empty: leave the key out for lss_<id>)");
+     }},
+}};
+
 ServoOptions parse_servo(const Input& in) {
   ServoOptions s;
   bool have_id = false;
   for (const auto& [k, v] : as_table(in)) {
     const std::string key = normalize_key(k.str());
     const Input e = in.child(k.str(), v);
-    if (key == "id") {
-      s.id = static_cast<std::uint8_t>(in_range(e, as_int(e), 0, max_bus_id()));
-      have_id = true;
-    } else if (key == "model") {
-      s.model = as_model(e);
-    } else if (key == "serial") {
-      s.serial = static_cast<std::uint32_t>(in_range(e, as_int(e), 1, 2'000'000'000));
-    } else if (key == "eeprom") {
-      for (const auto& [ek, ev] : as_table(e)) {
-        const Input ee = e.child(ek.str(), ev);
-        const auto& keys = servo::key::kAll;
-        if (std::find(keys.begin(), keys.end(), ek.str()) == keys.end())
-          ee.fail("unknown EEPROM key (known: " + join(keys) + ")");
-        s.eeprom[std::string(ek.str())] = static_cast<std::int32_t>(in_range(ee, as_int(ee), INT32_MIN, INT32_MAX));
-      }
-    } else if (key == "load") {
-      s.load = parse_load(e, LoadOptions{});
-    } else if (key == "joint") {
-      s.joint = as_string(e);
-      if (s.joint.empty()) e.fail("a joint name (empty: leave the key out for lss_<id>)");
-    } else {
-      e.fail("unknown key (known: id, model, serial, eeprom, load, joint)");
+    auto f = std::find_if(kServoFields.begin(), kServoFields.end(), [&](const ServoField& sf) { return sf.key == key; });
+    if (f == kServoFields.end()) {
+      std::vector<std::string_view> keys;
+      for (const auto& sf : kServoFields) keys.push_back(sf.key);
+      e.fail("unknown key (known: " + join(keys) + ")");
     }
+    f->read(e, s);
+    have_id = have_id || f->key == "id";
   }
   if (!have_id) fail(in.where + ".id", "(missing)", "every servo entry needs an id");
   return s;
