@@ -7,6 +7,7 @@
 #include <iostream>
 #include <ctime>
 #include <memory>
+#include <stdexcept>
 
 #include <CLI/CLI.hpp>
 
@@ -75,74 +76,91 @@ std::optional<int> parse(int argc, const char* const* argv, ReplayCommand& cmd) 
   return std::nullopt;
 }
 
+/// What a replay writes: the raw bytes (--output), the sniffer and the trace, per bus.
+class ReplayOutputs {
+ public:
+  /// Opens them all and attaches them to the replayer's buses; throws std::runtime_error with the
+  /// line to print when one cannot be written.
+  ReplayOutputs(const ReplayCommand& cmd, Replayer& replayer, std::int64_t wall0_us) {
+    for (std::size_t b = 0; b < replayer.bus_count(); ++b) {
+      if (!cmd.output.empty()) {
+        const std::string path = per_bus_path(cmd.output, replayer, b);
+        raw_.push_back(std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc));
+        if (!*raw_.back()) throw std::runtime_error("--output " + path + ": cannot write it");
+      }
+      if (!cmd.sniff.empty()) {
+        // The sniffer's wall clock is the record's start plus virtual time, so replays agree line for line.
+        sniffers_.push_back(std::make_unique<Sniffer>(replayer.bus(b), [wall0_us](TimeUs t) { return wall0_us + t; }));
+        sniff_files_.push_back(std::make_unique<SniffFile>(
+            *sniffers_.back(), AsyncLineWriter::open(per_bus_path(cmd.sniff, replayer, b), kReplayQueueBytes),
+            cmd.sniff_format == "text" ? SniffFormat::Text : SniffFormat::Json));
+      }
+      if (!cmd.trace.empty()) {
+        auto writer = AsyncLineWriter::open(per_bus_path(cmd.trace, replayer, b), kReplayQueueBytes);
+        writer->push(trace_csv_header());
+        traces_.push_back(std::make_unique<TraceRecorder>(replayer.bus(b), writer, cmd.trace_rate_hz));
+      }
+    }
+    if (!raw_.empty())
+      replayer.on_output([this](std::size_t bus, std::span<const std::uint8_t> bytes, TimeUs) {
+        raw_[bus]->write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      });
+  }
+
+  /// Flushes everything; returns how many sniffer/trace lines were lost.
+  std::uint64_t flush() {
+    for (auto& o : raw_) o->flush();
+    std::uint64_t lost = 0;
+    for (auto& f : sniff_files_) {
+      f->flush();
+      lost += f->dropped();
+    }
+    for (auto& t : traces_) {
+      t->flush();
+      lost += t->dropped();
+    }
+    return lost;
+  }
+
+ private:
+  std::vector<std::unique_ptr<std::ofstream>> raw_;
+  std::vector<std::unique_ptr<Sniffer>> sniffers_;
+  std::vector<std::unique_ptr<SniffFile>> sniff_files_;
+  std::vector<std::unique_ptr<TraceRecorder>> traces_;
+};
+
+/// "N bytes, crc32 X" of each bus (prefixed by its name when there are several).
+std::string output_summary(Replayer& r) {
+  std::string summary;
+  for (std::size_t b = 0; b < r.bus_count(); ++b) {
+    if (!summary.empty()) summary += "; ";
+    if (r.bus_count() > 1) summary += r.bus(b).config().name + ": ";
+    summary += std::to_string(r.out_bytes(b)) + " bytes, crc32 " + hex8(r.out_crc32(b));
+  }
+  return summary;
+}
+
 }  // namespace
 
 int run_replay_command(int argc, const char* const* argv) {
   ReplayCommand cmd;
   if (auto code = parse(argc, argv, cmd)) return *code;
-  Record record;
+  Record record;  // the replayer reads it while it runs
+  std::unique_ptr<Replayer> replayer;
+  std::unique_ptr<ReplayOutputs> outputs;
   try {
     record = read_record(cmd.record);
+    replayer = std::make_unique<Replayer>(record);
+    outputs = std::make_unique<ReplayOutputs>(cmd, *replayer, created_epoch_us(record.header.created));
   } catch (const RecordError& e) {
     std::cerr << "lss-emu replay: error: " << cmd.record << ": " << e.what() << "\n";
     return 2;
-  }
-  std::unique_ptr<Replayer> replayer;
-  try {
-    replayer = std::make_unique<Replayer>(record);
   } catch (const std::exception& e) {
-    std::cerr << "lss-emu replay: error: " << cmd.record << ": " << e.what() << "\n";
-    return 2;
-  }
-  std::vector<std::unique_ptr<std::ofstream>> outputs;
-  if (!cmd.output.empty()) {
-    for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
-      const std::string path = per_bus_path(cmd.output, *replayer, b);
-      outputs.push_back(std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc));
-      if (!*outputs.back()) {
-        std::cerr << "lss-emu replay: error: --output " << path << ": cannot write it\n";
-        return 2;
-      }
-    }
-    replayer->on_output([&outputs](std::size_t bus, std::span<const std::uint8_t> bytes, TimeUs) {
-      outputs[bus]->write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    });
-  }
-  // The sniffer's wall clock is the record's start plus virtual time, so replays agree line for line.
-  const std::int64_t wall0_us = created_epoch_us(record.header.created);
-  std::vector<std::unique_ptr<Sniffer>> sniffers;
-  std::vector<std::unique_ptr<SniffFile>> sniff_files;
-  std::vector<std::unique_ptr<TraceRecorder>> traces;
-  try {
-    for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
-      if (!cmd.sniff.empty()) {
-        sniffers.push_back(std::make_unique<Sniffer>(replayer->bus(b), [wall0_us](TimeUs t) { return wall0_us + t; }));
-        sniff_files.push_back(std::make_unique<SniffFile>(
-            *sniffers.back(), AsyncLineWriter::open(per_bus_path(cmd.sniff, *replayer, b), kReplayQueueBytes),
-            cmd.sniff_format == "text" ? SniffFormat::Text : SniffFormat::Json));
-      }
-      if (!cmd.trace.empty()) {
-        auto writer = AsyncLineWriter::open(per_bus_path(cmd.trace, *replayer, b), kReplayQueueBytes);
-        writer->push(trace_csv_header());
-        traces.push_back(std::make_unique<TraceRecorder>(replayer->bus(b), writer, cmd.trace_rate_hz));
-      }
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "lss-emu replay: error: " << e.what() << "\n";
+    std::cerr << "lss-emu replay: error: " << (replayer ? "" : cmd.record + ": ") << e.what() << "\n";
     return 2;
   }
   replayer->run({cmd.speed, cmd.as_fast_as_possible});
-  for (auto& o : outputs) o->flush();
-  std::uint64_t lost = 0;
-  for (auto& f : sniff_files) {
-    f->flush();
-    lost += f->dropped();
-  }
-  for (auto& t : traces) {
-    t->flush();
-    lost += t->dropped();
-  }
-  if (lost > 0) {
+  if (const std::uint64_t lost = outputs->flush(); lost > 0) {
     std::cout << "replay: " << lost << " sniffer/trace line(s) lost (the disk fell behind): output incomplete" << std::endl;
     return 1;
   }
@@ -150,13 +168,7 @@ int run_replay_command(int argc, const char* const* argv) {
     std::cout << "replay: output differs from the record: " << d->what << std::endl;
     return 1;
   }
-  std::string summary;
-  for (std::size_t b = 0; b < replayer->bus_count(); ++b) {
-    if (!summary.empty()) summary += "; ";
-    if (replayer->bus_count() > 1) summary += replayer->bus(b).config().name + ": ";
-    summary += std::to_string(replayer->out_bytes(b)) + " bytes, crc32 " + hex8(replayer->out_crc32(b));
-  }
-  std::cout << "replay: output identical (" << summary << ")" << std::endl;
+  std::cout << "replay: output identical (" << output_summary(*replayer) << ")" << std::endl;
   return 0;
 }
 
