@@ -63,7 +63,11 @@ class Scan {
   // goes on testing the characters after it, so they count as outside.
   In code(char c) {
     if (!is_ascii(c)) refuse("a non-ASCII character outside a string or a comment (TOML allows them only there)");
-    if (c == ' ' || c == '\t' || c == '\r') return In::Code;
+    if (bare_) {
+      if (!ends_bare_value(c)) return In::Code;  // a quote or a brace in `x = 1{"...` is part of the value
+      bare_ = false;
+    }
+    if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') return In::Code;
     const char before = last_;
     last_ = c;
     switch (c) {
@@ -76,6 +80,7 @@ class Scan {
       case '#':
         return In::Comment;
       case '=':
+        if (!key_side_) bare_ = true;  // `x = =...`: not TOML; read as toml++ may, on to a terminator
         key_side_ = false;
         return In::Code;
       case '[':
@@ -107,8 +112,15 @@ class Scan {
         return opens_triple('\'') ? In::MultiLiteral : In::Literal;
       }
       default:
+        // A number, a boolean, a date: toml++ reads it up to a value terminator, whatever comes before that.
+        if (!key_side_) bare_ = true;
         return In::Code;
     }
+  }
+
+  // What ends a bare value for toml++ (is_value_terminator): whitespace, ] } , #.
+  static bool ends_bare_value(char c) {
+    return c == ' ' || c == '\t' || (c >= '\n' && c <= '\r') || c == ']' || c == '}' || c == ',' || c == '#';
   }
 
   // A string ends at its closing quote (or, unterminated, at a line break).
@@ -172,6 +184,7 @@ class Scan {
   char last_ = '\n';       ///< the last character outside strings that is not a space or a tab; '\n' at a line start
   bool key_side_ = true;   ///< before the '=' of a key/value (or in a table header)
   bool in_header_ = false;
+  bool bare_ = false;      ///< in a bare value (number, boolean, date): up to its terminator
   std::string nest_;       ///< the open arrays '[' and inline tables '{' of the value being read
   toml::source_index line_ = 1;
   toml::source_index col_ = 1;

@@ -13,8 +13,9 @@
 // character's line and column, a non-ASCII character that toml++ would test:
 //  - outside strings and comments, where TOML allows none anyway (bare keys
 //    are ASCII in TOML 1.0), so no valid document is refused there. A quote
-//    opens a string only first in a key or a value: inside a bare value
-//    (`x = 1"...`) toml++ reads on, testing each character;
+//    opens a string only first in a key or a value, and nothing is a string
+//    or a bracket inside a bare value (`x = 1"...`, `x = 1{"...`): toml++
+//    reads such a value on to its terminator, testing each character;
 //  - right after a backslash in a multi-line basic string, or as the first
 //    character after its line-ending backslash and the whitespace it trims.
 //    This is valid TOML; the message says to write the character as an escape.

@@ -56,7 +56,11 @@ TEST(TomlText, RefusesANonAsciiCharacterOutsideStringsAtItsLineAndColumn) {
   // terminator, testing each character (found by fuzz_front_ends: `mv = 1"...`).
   for (const std::string& doc : {"mv = 1\"" + kDegree + "\"\n", "x = 1.\"" + kDegree + "\"\n",
                                  "x = true\"" + kDegree + "\"\n", "x = \"a\"\"" + kDegree + "\"\n",
-                                 "x = [1\"" + kDegree + "\"]\n"})
+                                 "x = [1\"" + kDegree + "\"]\n",
+                                 // Nor does a bracket or a brace (found by fuzz_front_ends: `x = 1520\0...{"...`).
+                                 std::string("x = 1520\0{\"", 11) + kDegree + "\"}\n", "x = 1{\"" + kDegree + "\" = 1}\n",
+                                 "x = 1[\"" + kDegree + "\"]\n", "x = tru'" + kDegree + "'\n", "x = =\"" + kDegree + "\"\n",
+                                 "x = 1979-05-27 07\"" + kDegree + "\"\n"})
     EXPECT_TRUE(guard(doc)) << doc;
 }
 
@@ -136,7 +140,8 @@ TEST(TomlText, NeverRefusesWhatTomlAcceptsOutsideTheDocumentedCase) {
   const std::vector<std::string> held = {"a = \"@\"\n",    "a = '@'\n",    "# @\na = 1\n",     "a = \"\"\"\n@\"\"\"\n",
                                          "a = '''@'''\n",  "\"@\" = 1\n",  "a = 1 # @\n",      "a = [\"x\", # @\n]\n",
                                          "a.\"@\" = 1\n",  "[t.'@']\n",    "x = { \"@\" = 1 }\n", "y = [\n\"@\"]\n",
-                                         "z = [1, '@']\n"};
+                                         "z = [1, '@']\n",  "x = { a = 1, b = \"@\" }\n", "d = 1979-05-27 # @\n",
+                                         "t = [true,\"@\"]\n", "u = [[1],[\"@\"]]\n"};
   for (const char32_t c : points) {
     for (const std::string& d : held) {
       std::string doc = d;
