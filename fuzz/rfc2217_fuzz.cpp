@@ -118,8 +118,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   LSS_FUZZ_CHECK(whole.data == chunked.data);
   LSS_FUZZ_CHECK(whole.data_baud == chunked.data_baud);
   LSS_FUZZ_CHECK(whole.reply == chunked.reply);
-  LSS_FUZZ_CHECK(whole.settings.baud == chunked.settings.baud && whole.settings.flow == chunked.settings.flow &&
-                 whole.settings.dtr == chunked.settings.dtr && whole.settings.brk == chunked.settings.brk);
+  LSS_FUZZ_CHECK(whole.settings == chunked.settings);
   LSS_FUZZ_CHECK(whole.com_port == chunked.com_port && whole.suspended == chunked.suspended);
   LSS_FUZZ_CHECK((whole.purges == 0) == (chunked.purges == 0));  // reported by the call that read it
   check_reply(whole.reply);

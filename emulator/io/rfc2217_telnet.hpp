@@ -38,6 +38,7 @@ struct LineSettings {
   bool dtr = true;
   bool rts = true;
   bool brk = false;
+  friend bool operator==(const LineSettings&, const LineSettings&) = default;
 };
 
 /// What feeding client bytes produced.
