@@ -14,6 +14,8 @@ enum class In { Code, Comment, Basic, Literal, MultiBasic, MultiLiteral };
 bool is_ascii(char c) { return static_cast<unsigned char>(c) < 0x80; }
 bool is_continuation(char c) { return (static_cast<unsigned char>(c) & 0xC0) == 0x80; }
 bool is_trimmed(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+// toml++'s ASCII whitespace (is_whitespace): space, tab, and \n \v \f \r.
+bool is_whitespace(char c) { return c == ' ' || c == '\t' || (c >= '\n' && c <= '\r'); }
 
 class Scan {
  public:
@@ -29,10 +31,7 @@ class Scan {
           in = code(c);
           break;
         case In::Comment:
-          if (c == '\n') {
-            in = In::Code;
-            code(c);
-          }
+          if (c == '\n') in = code(c);
           break;
         case In::Basic:
           if (c == '\\' && i_ + 1 < s_.size() && s_[i_ + 1] != '\n') step();  // an escape: \" does not close
@@ -67,7 +66,7 @@ class Scan {
       if (!ends_bare_value(c)) return In::Code;  // a quote or a brace in `x = 1{"...` is part of the value
       bare_ = false;
     }
-    if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') return In::Code;
+    if (c != '\n' && is_whitespace(c)) return In::Code;
     const char before = last_;
     last_ = c;
     switch (c) {
@@ -120,7 +119,7 @@ class Scan {
 
   // What ends a bare value for toml++ (is_value_terminator): whitespace, ] } , #.
   static bool ends_bare_value(char c) {
-    return c == ' ' || c == '\t' || (c >= '\n' && c <= '\r') || c == ']' || c == '}' || c == ',' || c == '#';
+    return is_whitespace(c) || c == ']' || c == '}' || c == ',' || c == '#';
   }
 
   // A string ends at its closing quote (or, unterminated, at a line break).
@@ -181,7 +180,7 @@ class Scan {
   std::string_view s_;
   std::string origin_;
   std::size_t i_ = 0;
-  char last_ = '\n';       ///< the last character outside strings that is not a space or a tab; '\n' at a line start
+  char last_ = '\n';       ///< the last character outside strings that is not whitespace; '\n' at a line start
   bool key_side_ = true;   ///< before the '=' of a key/value (or in a table header)
   bool in_header_ = false;
   bool bare_ = false;      ///< in a bare value (number, boolean, date): up to its terminator
