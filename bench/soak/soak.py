@@ -6,6 +6,8 @@ import argparse
 import json
 import os
 import re
+import signal
+import subprocess
 import sys
 import threading
 import time
@@ -43,9 +45,9 @@ BEHIND = "physics behind real time by"  # the driver's warning: lag > 20 ms, at 
 class HostLoop(threading.Thread):
     """Queries QD then QC of every servo not in FAULT_SERVOS, one query in flight."""
 
-    def __init__(self, pty):
+    def __init__(self, url):
         super().__init__(daemon=True)
-        self.port = serial.Serial(pty, BAUD, timeout=REPLY_TIMEOUT_S)
+        self.port = serial.serial_for_url(url, BAUD, timeout=REPLY_TIMEOUT_S)
         wait_answer(self.port, b"#0QID\r")
         time.sleep(0.3)  # a reply to an earlier probe of wait_answer may still come: drop it
         self.port.reset_input_buffer()
@@ -119,6 +121,81 @@ class ControlLoop(threading.Thread):
                 print("soak: control API error: %s" % e, file=sys.stderr)
 
 
+PROBE_QUERY = b"#1QD\r"
+PROBE_REPLY = b"*1QD0\r"
+PROBE_PAUSE_S = 0.001   # between round trips: the probe should load the machine little
+
+
+def pty_probe(seconds):
+    """The machine's own pty noise, with no lss-emu in the path: a child process echoes a
+    reply for each query written to a plain pty, this one measures the round trips. Prints
+    its totals as a JSON line every second."""
+    import pty
+    import select
+    import termios
+    import tty
+    master, slave = pty.openpty()
+    tty.setraw(slave, termios.TCSANOW)
+    child = os.fork()
+    if child == 0:
+        os.close(slave)
+        while True:
+            try:
+                data = os.read(master, 256)
+            except OSError:
+                os._exit(0)
+            if not data:
+                os._exit(0)
+            for _ in range(data.count(b"\r")):
+                os.write(master, PROBE_REPLY)
+    os.close(master)
+    stats = {"round_trips": 0, "over_timeout": 0, "over_slow": 0, "worst_ms": 0.0}
+    end = time.monotonic() + seconds
+    next_print = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        t = time.monotonic()
+        os.write(slave, PROBE_QUERY)
+        got = b""
+        while not got.endswith(b"\r"):
+            if not select.select([slave], [], [], 10.0)[0]:
+                break
+            got += os.read(slave, 64)
+        dt = time.monotonic() - t
+        stats["round_trips"] += 1
+        stats["over_timeout"] += dt > REPLY_TIMEOUT_S
+        stats["over_slow"] += dt > SLOW_S
+        stats["worst_ms"] = max(stats["worst_ms"], dt * 1000.0)
+        if time.monotonic() >= next_print:
+            print(json.dumps(stats), flush=True)
+            next_print += 1.0
+        time.sleep(PROBE_PAUSE_S)
+    print(json.dumps(stats), flush=True)
+    os.kill(child, signal.SIGTERM)
+
+
+class ProbeReader(threading.Thread):
+    """Runs pty_probe in its own process (its own interpreter: no shared GIL with the host
+    loop) and keeps its latest totals."""
+
+    def __init__(self, seconds):
+        super().__init__(daemon=True)
+        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--pty-probe", str(seconds)],
+                                     stdout=subprocess.PIPE, text=True)
+        self.stats = {"round_trips": 0, "over_timeout": 0, "over_slow": 0, "worst_ms": 0.0}
+
+    def run(self):
+        for line in self.proc.stdout:
+            self.stats = json.loads(line)
+
+    def finish(self):
+        early = self.proc.poll()
+        if early:
+            print("soak: the pty probe failed (exit %d); its figures are missing" % early, file=sys.stderr)
+        self.proc.terminate()
+        self.proc.wait(10)
+        self.join(5)
+
+
 def fd_count(pid):
     return len(os.listdir("/proc/%d/fd" % pid))
 
@@ -143,6 +220,11 @@ def row(minute, s, h, c):
              s["resyncs"], s["lost"], s["lag"], s["behind"], s["late"]))
 
 
+def probe_row(p):
+    return "      probe: round trips %d, over %g s %d, over %d ms %d, worst %.1f ms" % (
+        p["round_trips"], REPLY_TIMEOUT_S, p["over_timeout"], SLOW_S * 1000, p["over_slow"], p["worst_ms"])
+
+
 def idle_row(s):
     return "      idle: %8d %4d  resyncs %d lost_us %d max_lag_us %d behind %d late_ticks %d" % (
         s["rss"], s["fds"], s["resyncs"], s["lost"], s["lag"], s["behind"], s["late"])
@@ -150,18 +232,29 @@ def idle_row(s):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--binary", required=True)
+    ap.add_argument("--binary", help="the lss-emu to soak (required)")
     ap.add_argument("--minutes", type=int, default=10)
     ap.add_argument("--minute-s", type=float, default=60.0, help="length of a 'minute' (shorter: a quick check)")
+    ap.add_argument("--link", choices=("pty", "tcp"), default="pty",
+                    help="how the host loop reaches the busy daemon: its pty (pyserial at %d baud) or its raw TCP"
+                         " endpoint (pyserial's socket://)" % BAUD)
+    ap.add_argument("--pty-probe", type=float, metavar="SECONDS", help=argparse.SUPPRESS)  # internal: see pty_probe
     a = ap.parse_args()
+    if a.pty_probe is not None:
+        pty_probe(a.pty_probe)
+        return
+    if not a.binary:
+        ap.error("the following arguments are required: --binary")
     if a.minutes < 2:
         sys.exit("soak: MINUTES must be at least 2 (minute 1 is the warm-up)")
     busy = Emu(a.binary, *OPTIONS)
     idle = Emu(a.binary, *OPTIONS)
-    host = HostLoop(busy.pty)
+    host = HostLoop(busy.pty if a.link == "pty" else "socket://" + busy.ready["tcp"])
     ctl = ControlLoop(busy)
-    print("soak: %d min, lss-emu pid %d (host loop, faults on servos %s, API polled) beside idle pid %d; %s"
-          % (a.minutes, busy.proc.pid, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS)))
+    probe = ProbeReader(a.minutes * a.minute_s + 5)
+    print("soak: %d min, lss-emu pid %d (host loop over its %s, faults on servos %s, API polled) beside idle pid %d"
+          " and a plain pty echo (the probe); %s"
+          % (a.minutes, busy.proc.pid, a.link, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS)))
     print("(counts are totals since the start; slow: round trip > %d ms; behind: 'behind > 20 ms' warnings)"
           % (SLOW_S * 1000))
     print("min   rss_kB  fds  queries missed garbled  slow faults  polls  resyncs   lost_us max_lag_us behind late_ticks")
@@ -170,6 +263,7 @@ def main():
     print(idle_row(i0))
     host.start()
     ctl.start()
+    probe.start()
     t0 = time.monotonic()
     rows = []
     try:
@@ -179,6 +273,7 @@ def main():
             rows.append((s, i))
             print(row(m, s, host, ctl))
             print(idle_row(i))
+            print(probe_row(probe.stats))
             sys.stdout.flush()
             if host.is_alive() is False or busy.proc.poll() is not None:
                 print("soak: host loop or daemon stopped early", file=sys.stderr)
@@ -188,12 +283,13 @@ def main():
         ctl.stop.set()
         host.join(5)
         ctl.join(15)
+        probe.finish()
         busy.stop()
         idle.stop()
-    summary(rows, s0, i0, host, ctl)
+    summary(rows, s0, i0, host, ctl, probe.stats)
 
 
-def summary(rows, s0, i0, host, ctl):
+def summary(rows, s0, i0, host, ctl, probe):
     (b1, i1), (bn, inn) = rows[0], rows[-1]
     growth = bn["rss"] - b1["rss"]
     idle_growth = inn["rss"] - i1["rss"]
@@ -203,6 +299,11 @@ def summary(rows, s0, i0, host, ctl):
     print("soak: %d queries, %d missed, %d garbled (target 0), %d slower than %d ms; %d faults added, %d API polls,"
           " %d API errors" % (host.queries, host.missed, host.garbled, host.slow, SLOW_S * 1000, ctl.faults,
                               ctl.polls, ctl.errors))
+    print("soak: the machine's own pty noise (a plain pty echo, no lss-emu): %d round trips, %d over %g s"
+          " (what the host loop counts as missed), %d over %d ms, worst %.1f ms; misses of the host loop"
+          " over the pty are the machine's, not lss-emu's, when the probe has them too"
+          % (probe["round_trips"], probe["over_timeout"], REPLY_TIMEOUT_S, probe["over_slow"], SLOW_S * 1000,
+             probe["worst_ms"]))
     def late(a, b):  # late ticks after minute 1, per million periods run
         ticks = b["ticks"] - a["ticks"]
         return b["late"] - a["late"], ticks, 1e6 * (b["late"] - a["late"]) / ticks if ticks else 0.0
