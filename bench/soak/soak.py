@@ -1,5 +1,6 @@
-"""Soak benchmark of lss-emu: a long real-timing run with 251 servos, a host loop, faults coming
-and going and the control API polled, beside an idle lss-emu started with the same options.
+"""Soak benchmark of lss-emu: a long real-timing run with 251 servos, a host loop (over the pty or
+the TCP endpoint), faults coming and going and the control API polled, beside an idle lss-emu
+started with the same options and a plain pty echo (the machine's own pty noise).
 See docs/reliability.md ("Soak") for what each figure means and the targets."""
 
 import argparse
