@@ -87,34 +87,46 @@ def wait_answer(port, q=b"#0QID\r"):
     raise RuntimeError("servo never answered")
 
 
+class PtyEcho:
+    """A plain pty with no lss-emu behind it: a child process answers each line written to
+    `.name` with `reply`. This process keeps the slave open until close(), so the child
+    never reads EIO while no port is open."""
+
+    def __init__(self, reply):
+        master, self._slave = os.openpty()
+        self.name = os.ttyname(self._slave)
+        self._pid = os.fork()
+        if self._pid == 0:
+            os.close(self._slave)
+            buf = b""
+            while True:
+                try:
+                    b = os.read(master, 256)
+                except OSError:  # EIO: the parent closed the slave first
+                    b = b""
+                if not b:
+                    os._exit(0)
+                buf += b
+                while b"\r" in buf:
+                    _, buf = buf.split(b"\r", 1)
+                    os.write(master, reply)
+        os.close(master)
+
+    def close(self):
+        os.close(self._slave)
+        os.kill(self._pid, signal.SIGKILL)
+        os.waitpid(self._pid, 0)
+
+
 def echo_baseline(n):
-    """A plain pty echo loop: a child process answers each line with a reply of the same size."""
-    master, slave = os.openpty()
-    name = os.ttyname(slave)
-    pid = os.fork()
-    if pid == 0:
-        os.close(slave)
-        buf = b""
-        while True:
-            try:
-                b = os.read(master, 256)
-            except OSError:  # EIO: the parent closed the slave first
-                b = b""
-            if not b:
-                os._exit(0)
-            buf += b
-            while b"\r" in buf:
-                _, buf = buf.split(b"\r", 1)
-                os.write(master, b"*0QD1234\r")
-    os.close(master)
-    port = serial.Serial(name, 115200, timeout=1.0)
+    """Round trips through a plain pty echo answering with a reply of the same size."""
+    echo = PtyEcho(b"*0QD1234\r")
+    port = serial.Serial(echo.name, 115200, timeout=1.0)
     for _ in range(50):
         round_trip(port)
     rtts = [round_trip(port)[0] for _ in range(n)]
     port.close()
-    os.close(slave)
-    os.kill(pid, signal.SIGKILL)
-    os.waitpid(pid, 0)
+    echo.close()
     return rtts
 
 

@@ -5,10 +5,9 @@ See docs/reliability.md ("Soak") for what each figure means and the targets."""
 
 import argparse
 import json
+import multiprocessing
 import os
 import re
-import signal
-import subprocess
 import sys
 import threading
 import time
@@ -17,7 +16,7 @@ import urllib.request
 import serial
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "daemon"))
-from bench_daemon import Emu, wait_answer  # noqa: E402
+from bench_daemon import Emu, PtyEcho, round_trip, wait_answer  # noqa: E402
 
 BAUD = 921600
 OPTIONS = ("--servos", "0-250", "--baud", str(BAUD), "--timing", "real",
@@ -125,76 +124,49 @@ class ControlLoop(threading.Thread):
 PROBE_QUERY = b"#1QD\r"
 PROBE_REPLY = b"*1QD0\r"
 PROBE_PAUSE_S = 0.001   # between round trips: the probe should load the machine little
+PROBE_FIELDS = ("round_trips", "over_timeout", "over_slow", "worst_ms")
 
 
-def pty_probe(seconds):
-    """The machine's own pty noise, with no lss-emu in the path: a child process echoes a
-    reply for each query written to a plain pty, this one measures the round trips. Prints
-    its totals as a JSON line every second."""
-    import pty
-    import select
-    import termios
-    import tty
-    master, slave = pty.openpty()
-    tty.setraw(slave, termios.TCSANOW)
-    child = os.fork()
-    if child == 0:
-        os.close(slave)
-        while True:
-            try:
-                data = os.read(master, 256)
-            except OSError:
-                os._exit(0)
-            if not data:
-                os._exit(0)
-            for _ in range(data.count(b"\r")):
-                os.write(master, PROBE_REPLY)
-    os.close(master)
-    stats = {"round_trips": 0, "over_timeout": 0, "over_slow": 0, "worst_ms": 0.0}
+def pty_probe(seconds, totals):
+    """The machine's own pty noise, with no lss-emu in the path: round trips through a plain
+    pty echo, added up in `totals` (a shared array of PROBE_FIELDS)."""
+    echo = PtyEcho(PROBE_REPLY)
+    port = serial.Serial(echo.name, BAUD, timeout=10.0)
     end = time.monotonic() + seconds
-    next_print = time.monotonic() + 1.0
     while time.monotonic() < end:
-        t = time.monotonic()
-        os.write(slave, PROBE_QUERY)
-        got = b""
-        while not got.endswith(b"\r"):
-            if not select.select([slave], [], [], 10.0)[0]:
-                break
-            got += os.read(slave, 64)
-        dt = time.monotonic() - t
-        stats["round_trips"] += 1
-        stats["over_timeout"] += dt > REPLY_TIMEOUT_S
-        stats["over_slow"] += dt > SLOW_S
-        stats["worst_ms"] = max(stats["worst_ms"], dt * 1000.0)
-        if time.monotonic() >= next_print:
-            print(json.dumps(stats), flush=True)
-            next_print += 1.0
+        dt, _ = round_trip(port, PROBE_QUERY)
+        with totals.get_lock():
+            totals[0] += 1
+            totals[1] += dt > REPLY_TIMEOUT_S
+            totals[2] += dt > SLOW_S
+            totals[3] = max(totals[3], dt * 1000.0)
         time.sleep(PROBE_PAUSE_S)
-    print(json.dumps(stats), flush=True)
-    os.kill(child, signal.SIGTERM)
+    port.close()
+    echo.close()
 
 
-class ProbeReader(threading.Thread):
-    """Runs pty_probe in its own process (its own interpreter: no shared GIL with the host
-    loop) and keeps its latest totals."""
+class Probe:
+    """pty_probe in a forked process of its own (its own interpreter: no GIL shared with the
+    host loop); .stats() reads its totals so far."""
 
     def __init__(self, seconds):
-        super().__init__(daemon=True)
-        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--pty-probe", str(seconds)],
-                                     stdout=subprocess.PIPE, text=True)
-        self.stats = {"round_trips": 0, "over_timeout": 0, "over_slow": 0, "worst_ms": 0.0}
+        ctx = multiprocessing.get_context("fork")
+        self._totals = ctx.Array("d", len(PROBE_FIELDS))
+        self._proc = ctx.Process(target=pty_probe, args=(seconds, self._totals), daemon=True)
 
-    def run(self):
-        for line in self.proc.stdout:
-            self.stats = json.loads(line)
+    def start(self):
+        self._proc.start()
+
+    def stats(self):
+        with self._totals.get_lock():
+            return dict(zip(PROBE_FIELDS, self._totals))
 
     def finish(self):
-        early = self.proc.poll()
-        if early:
-            print("soak: the pty probe failed (exit %d); its figures are missing" % early, file=sys.stderr)
-        self.proc.terminate()
-        self.proc.wait(10)
-        self.join(5)
+        if self._proc.exitcode:
+            print("soak: the pty probe failed (exit %d); its figures are missing" % self._proc.exitcode,
+                  file=sys.stderr)
+        self._proc.terminate()
+        self._proc.join(10)
 
 
 def fd_count(pid):
@@ -233,26 +205,20 @@ def idle_row(s):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--binary", help="the lss-emu to soak (required)")
+    ap.add_argument("--binary", required=True)
     ap.add_argument("--minutes", type=int, default=10)
     ap.add_argument("--minute-s", type=float, default=60.0, help="length of a 'minute' (shorter: a quick check)")
     ap.add_argument("--link", choices=("pty", "tcp"), default="pty",
                     help="how the host loop reaches the busy daemon: its pty (pyserial at %d baud) or its raw TCP"
                          " endpoint (pyserial's socket://)" % BAUD)
-    ap.add_argument("--pty-probe", type=float, metavar="SECONDS", help=argparse.SUPPRESS)  # internal: see pty_probe
     a = ap.parse_args()
-    if a.pty_probe is not None:
-        pty_probe(a.pty_probe)
-        return
-    if not a.binary:
-        ap.error("the following arguments are required: --binary")
     if a.minutes < 2:
         sys.exit("soak: MINUTES must be at least 2 (minute 1 is the warm-up)")
     busy = Emu(a.binary, *OPTIONS)
     idle = Emu(a.binary, *OPTIONS)
     host = HostLoop(busy.pty if a.link == "pty" else "socket://" + busy.ready["tcp"])
     ctl = ControlLoop(busy)
-    probe = ProbeReader(a.minutes * a.minute_s + 5)
+    probe = Probe(a.minutes * a.minute_s + 5)
     print("soak: %d min, lss-emu pid %d (host loop over its %s, faults on servos %s, API polled) beside idle pid %d"
           " and a plain pty echo (the probe); %s"
           % (a.minutes, busy.proc.pid, a.link, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS)))
@@ -274,7 +240,7 @@ def main():
             rows.append((s, i))
             print(row(m, s, host, ctl))
             print(idle_row(i))
-            print(probe_row(probe.stats))
+            print(probe_row(probe.stats()))
             sys.stdout.flush()
             if host.is_alive() is False or busy.proc.poll() is not None:
                 print("soak: host loop or daemon stopped early", file=sys.stderr)
@@ -287,7 +253,7 @@ def main():
         probe.finish()
         busy.stop()
         idle.stop()
-    summary(rows, s0, i0, host, ctl, probe.stats)
+    summary(rows, s0, i0, host, ctl, probe.stats())
 
 
 def summary(rows, s0, i0, host, ctl, probe):
