@@ -4,7 +4,8 @@
 # control API, the API polled; beside an idle lss-emu (same options, no host, no
 # faults) as the baseline, and a plain pty echo (the machine's own pty noise). Prints RSS,
 # fds, late ticks and missed replies per minute.
-#   [LSS_BUILD_DIR=build-release] bench/soak/run.sh [MINUTES] [--link pty|tcp]   (default 10, pty)
+#   [LSS_BUILD_DIR=build-release] bench/soak/run.sh [MINUTES] [--link pty|tcp] [--pin]   (default 10, pty)
+#   --pin: the daemons on one CPU, the host side on another (docs/reliability.md, "Soak")
 # Build: LSS_BUILD_TARGET=lss-emu scripts/build.sh build-release Release -DLSS_BUILD_BENCH=OFF
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)

@@ -211,17 +211,32 @@ def main():
     ap.add_argument("--link", choices=("pty", "tcp"), default="pty",
                     help="how the host loop reaches the busy daemon: its pty (pyserial at %d baud) or its raw TCP"
                          " endpoint (pyserial's socket://)" % BAUD)
+    ap.add_argument("--pin", action="store_true",
+                    help="both daemons on one CPU, the host loop, API poller and probe on another: the host side's"
+                         " CPU then does not compete with the daemons (needs two CPUs)")
     a = ap.parse_args()
     if a.minutes < 2:
         sys.exit("soak: MINUTES must be at least 2 (minute 1 is the warm-up)")
+    pinned = ""
+    if a.pin:
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) < 2:
+            sys.exit("soak: --pin needs two CPUs; this process may run on %d" % len(cpus))
+        # Affinity is inherited at fork and by new threads: the daemons (and every thread they start)
+        # get the first CPU; then this process, before it starts any thread or the probe, the second.
+        os.sched_setaffinity(0, {cpus[0]})
     busy = Emu(a.binary, *OPTIONS)
     idle = Emu(a.binary, *OPTIONS)
+    if a.pin:
+        os.sched_setaffinity(0, {cpus[1]})
+        pinned = "; daemons on CPU %d, host loop, API poller and probe on CPU %d" % (cpus[0], cpus[1])
     host = HostLoop(busy.pty if a.link == "pty" else "socket://" + busy.ready["tcp"])
     ctl = ControlLoop(busy)
     probe = Probe(a.minutes * a.minute_s + 5)
     print("soak: %d min, lss-emu pid %d (host loop over its %s, faults on servos %s, API polled) beside idle pid %d"
-          " and a plain pty echo (the probe); %s"
-          % (a.minutes, busy.proc.pid, a.link, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS)))
+          " and a plain pty echo (the probe); %s%s"
+          % (a.minutes, busy.proc.pid, a.link, ",".join(map(str, FAULT_SERVOS)), idle.proc.pid, " ".join(OPTIONS),
+             pinned))
     print("(counts are totals since the start; slow: round trip > %d ms; behind: 'behind > 20 ms' warnings)"
           % (SLOW_S * 1000))
     print("min   rss_kB  fds  queries missed garbled  slow faults  polls  resyncs   lost_us max_lag_us behind late_ticks")
