@@ -29,19 +29,20 @@ cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}" fuzz_seeds
 
 run_one() {
   local t="$1" corpus="$build/corpus/$t" findings="$build/findings/$t" log="$build/fuzz-$t.log"
-  # A campaign keeps the memory ASan's allocator holds instead of handing it back to the kernel
-  # every second and faulting it in again (libFuzzer purges once RSS is over half its limit):
-  # the same checks, about 2 x the inputs a second on a grown corpus (docs/reliability.md).
-  local limit=(-max_total_time="$seconds" -purge_allocator_interval=-1)
-  local wrap=(env ASAN_OPTIONS="${ASAN_OPTIONS:-allocator_release_to_os_interval_ms=-1}")
+  local limit wrap=()
   if [ "$ci" = 1 ]; then
     corpus="$build/corpus-ci/$t"
     rm -rf "$corpus"
     # No corpus reloads (timed) and no address randomisation: libFuzzer's comparison tracing
     # records pointer values, so with ASLR the same seed takes another path after a while.
     limit=(-seed=1 -runs="${ci_runs[$t]}" -reload=0)
-    wrap=()
     if setarch "$(uname -m)" -R true 2>/dev/null; then wrap=(setarch "$(uname -m)" -R); fi
+  else
+    # A campaign keeps the memory ASan's allocator holds instead of handing it back to the kernel
+    # every second and faulting it in again (libFuzzer purges once RSS is over half its limit):
+    # the same checks, about 2 x the inputs a second on a grown corpus (docs/reliability.md).
+    limit=(-max_total_time="$seconds" -purge_allocator_interval=-1)
+    wrap=(env ASAN_OPTIONS="${ASAN_OPTIONS:-allocator_release_to_os_interval_ms=-1}")
   fi
   rm -rf "$findings"  # a finding of an earlier run is in its log; this run reports its own
   mkdir -p "$corpus" "$findings"
