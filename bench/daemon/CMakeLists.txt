@@ -3,6 +3,10 @@
 add_executable(lss_bench_paced_echo paced_echo.cpp)
 target_link_libraries(lss_bench_paced_echo PRIVATE util)
 
+# lss-emu's own logic against a bare mj_step, in virtual time in one process (see bus_cost.cpp).
+add_executable(lss_bench_bus_cost bus_cost.cpp)
+target_link_libraries(lss_bench_bus_cost PRIVATE lss_daemon)
+
 # Regression guard (label "perf", ~6 s): the daemon's CPU per simulated second against a bare
 # mj_step of its own --write-mjcf model, failing only above twice the figure in perf_guard.json.
 add_test(NAME perf_daemon_cost

@@ -321,6 +321,14 @@ def main():
               " [%s]" % (statistics.median(cost["ratios_paced"]), ", ".join("%.2f" % r for r in cost["ratios_paced"])))
     else:
         print("daemon: (bench/physics not built: no bare MuJoCo figure)")
+    # The same bus in virtual time, in one process (bench/daemon/bus_cost.cpp): lss-emu's own logic
+    # against mj_step with no wall clock; the gap to the ratio above is what serving real time costs.
+    bus_cost = os.path.join(a.build, "bench", "daemon", "lss_bench_bus_cost")
+    if os.path.exists(bus_cost):
+        for extra in ([], ["--host", "--inline"], ["--host"]):
+            out = subprocess.run([bus_cost] + extra, stdout=subprocess.PIPE, universal_newlines=True,
+                                 check=True).stdout.strip()
+            print("daemon:   " + out)
 
     # 5. A query right after a configuration command (an EEPROM file write) against one right after
     #    the same command in session only: the write must not delay the wire.

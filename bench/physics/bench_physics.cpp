@@ -138,7 +138,7 @@ void run(int n, int rounds) {
 // Bare mj_step of a written bus model, the servos at rest (as an idle daemon's).
 // paced: one step per millisecond of wall time, sleeping between (as the daemon's physics thread,
 // whose caches go cold between steps); else back to back (caches hot).
-int run_bare_file(const std::string& path, const std::string& model, int steps, bool paced) {
+int run_bare_file(const std::string& path, const std::string& model, int steps, bool paced, int batch) {
   PlantConfig c;
   c.mjcf_path = path;
   {
@@ -162,13 +162,13 @@ int run_bare_file(const std::string& path, const std::string& model, int steps, 
   auto next = Clock::now();
   for (int k = 0; k < steps; ++k) {
     mj_step(m, d);
-    if (paced) std::this_thread::sleep_until(next += std::chrono::milliseconds(1));
+    if (paced && (k + 1) % batch == 0) std::this_thread::sleep_until(next += std::chrono::milliseconds(batch));
   }
   const double us = (cpu_now_us() - c0) / steps;
   mj_deleteData(d);
   mj_deleteModel(m);
   std::printf("bare mj_step %.3f us per step (%zu joints, %d steps%s, thread CPU)\n", us, c.joints.size(), steps,
-              paced ? ", one per ms" : "");
+              !paced ? "" : batch == 1 ? ", one per ms" : ", a batch of them every few ms");
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }
 
@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
   std::string bare_mjcf, model = "LSS-ST1";
   int steps = 2000;
   bool paced = false;
+  int batch = 1;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rounds") == 0 && i + 1 < argc) {
       rounds = std::max(1, std::atoi(argv[++i]));
@@ -198,16 +199,18 @@ int main(int argc, char** argv) {
       model = argv[++i];
     } else if (std::strcmp(argv[i], "--paced") == 0) {
       paced = true;
+    } else if (std::strcmp(argv[i], "--batch") == 0 && i + 1 < argc) {
+      batch = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--steps") == 0 && i + 1 < argc) {
       steps = std::max(1, std::atoi(argv[++i]));
     } else {
-      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--model NAME] [--steps N] [--paced]\n",
+      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--model NAME] [--steps N] [--paced [--batch N]]\n",
                    argv[0]);
       return 2;
     }
   }
   lss::physics::install_mujoco_warning_handler();
-  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, model, steps, paced);
+  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, model, steps, paced, batch);
   for (const int n : sizes) run(n, rounds);
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }
