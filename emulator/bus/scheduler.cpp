@@ -89,9 +89,10 @@ TimeUs Bus::Impl::next_output_us() const {
 void Bus::Impl::run_physics() {
   const TimeUs t = now_us();
   const double period_s = static_cast<double>(plant->period_us()) * 1e-6;
+  physics::Plant& settled = plant->settled();  // one wait for a step in flight, not two per servo
   for (std::size_t i = 0; i < slots.size(); ++i) {
     if (!slots[i].powered) continue;
-    plant->command(i, slots[i].servo->control(plant->reading(i), t, period_s));
+    settled.command(i, slots[i].servo->control(settled.reading(i), t, period_s));
   }
   // Samplers read every servo and the plant between periods, before the next step starts.
   if (wants(kPhysicsEvents)) {

@@ -132,6 +132,11 @@ struct MujocoPlant::Slot {
   double eta_ke = 0.0;
   double passive_damping = 0.0;  ///< MJCF damping + Kv
   double duty_limit = 0.0;
+  double eta_ke_ke = 0.0;        ///< η·Ke·Ke: the back-EMF damping is this over R
+  double min_resistance_ohm = 0.0;
+  // The thermal network's constants per step (no division in step()).
+  double g_wc_w_k = 0.0, g_ca_w_k = 0.0;          ///< conductances winding→case, case→ambient
+  double dt_per_c_w = 0.0, dt_per_c_c = 0.0;      ///< period over the nodes' heat capacities
   // Inputs.
   DriveCommand cmd;
   bool powered = true;
@@ -142,6 +147,7 @@ struct MujocoPlant::Slot {
   bool driving = false;
   double duty = 0.0;
   double resistance_ohm = 0.0;
+  double conductance_s = 0.0;  ///< 1 / resistance_ohm
   double volts = 0.0;
   double motor_torque_nm = 0.0;
   double winding_c = 25.0;
@@ -190,6 +196,12 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
     s.eta_ke = s.model->kt_nm_a();
     s.passive_damping = s.base_damping + s.model->viscous_friction_nm_s_rad;
     s.duty_limit = s.model->duty_limit;
+    s.eta_ke_ke = s.eta_ke * s.ke;
+    s.min_resistance_ohm = kMinResistanceFraction * s.model->r25_ohm;
+    s.g_wc_w_k = 1.0 / s.model->r_wc_k_w;
+    s.g_ca_w_k = 1.0 / s.model->r_ca_k_w;
+    s.dt_per_c_w = m_->opt.timestep / s.model->c_w_j_k;
+    s.dt_per_c_c = m_->opt.timestep / s.model->c_c_j_k;
     m_->dof_frictionloss[s.dof] = s.base_frictionloss + s.model->coulomb_friction_nm;
     m_->dof_armature[s.dof] += s.model->armature_kg_m2;
     m_->dof_damping[s.dof] = s.passive_damping;
@@ -218,7 +230,6 @@ void MujocoPlant::command(std::size_t joint, const DriveCommand& cmd) { slots_.a
 void MujocoPlant::step() {
   mjModel* m = m_.get();
   mjData* d = d_.get();
-  const double dt = m->opt.timestep;
   // The supply sags under the bus current of the previous step.
   const double v_bus = std::max(0.0, supply_v_ - supply_resistance_ohm_ * last_bus_current_a_);
 
@@ -227,13 +238,14 @@ void MujocoPlant::step() {
     const double duty = std::isfinite(s.cmd.duty) ? s.cmd.duty : 0.0;
     s.duty = s.driving ? std::clamp(duty, -s.duty_limit, s.duty_limit) : 0.0;
     s.volts = s.powered ? v_bus : 0.0;
-    s.resistance_ohm = std::max(s.model->resistance_ohm(s.winding_c), kMinResistanceFraction * s.model->r25_ohm);
+    s.resistance_ohm = std::max(s.model->resistance_ohm(s.winding_c), s.min_resistance_ohm);
+    s.conductance_s = 1.0 / s.resistance_ohm;
     double damping = s.passive_damping;
     double drive_torque = 0.0;
     if (s.driving) {
       // Torque = η·Ke·(u·V − Ke·ω)/R: the u·V part is applied, the −Ke·ω part is damping.
-      drive_torque = s.eta_ke * s.duty * v_bus / s.resistance_ohm;
-      damping += s.eta_ke * s.ke / s.resistance_ohm;
+      drive_torque = s.eta_ke * s.duty * v_bus * s.conductance_s;
+      damping += s.eta_ke_ke * s.conductance_s;
     }
     if (s.blocked) damping = kLockDamping_nm_s_rad;
     m->dof_damping[s.dof] = damping;
@@ -246,15 +258,15 @@ void MujocoPlant::step() {
   for (Slot& s : slots_) {
     const double omega = d->qvel[s.dof];
     const double r = s.resistance_ohm;
-    const double current = s.driving ? (s.duty * s.volts - s.ke * omega) / r : 0.0;
+    const double current = s.driving ? (s.duty * s.volts - s.ke * omega) * s.conductance_s : 0.0;
     const double supply_current = s.powered ? std::abs(s.duty * current) + s.model->idle_current_a : 0.0;
     s.motor_torque_nm = s.eta_ke * current;
     // Two thermal nodes, explicit Euler (τ ≥ seconds ≫ the period).
     const double copper_w = current * current * r;
-    const double winding_to_case_w = (s.winding_c - s.case_c) / s.model->r_wc_k_w;
-    const double case_to_ambient_w = (s.case_c - ambient_c_) / s.model->r_ca_k_w;
-    s.winding_c += dt * (copper_w - winding_to_case_w) / s.model->c_w_j_k;
-    s.case_c += dt * (winding_to_case_w - case_to_ambient_w + s.extra_heat_w) / s.model->c_c_j_k;
+    const double winding_to_case_w = (s.winding_c - s.case_c) * s.g_wc_w_k;
+    const double case_to_ambient_w = (s.case_c - ambient_c_) * s.g_ca_w_k;
+    s.winding_c += (copper_w - winding_to_case_w) * s.dt_per_c_w;
+    s.case_c += (winding_to_case_w - case_to_ambient_w + s.extra_heat_w) * s.dt_per_c_c;
 
     JointReading& out = s.reading;
     out.position_rad = d->qpos[s.qpos_adr];

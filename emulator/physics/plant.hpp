@@ -47,6 +47,11 @@ class Plant {
   virtual void step() = 0;
   /// Sensors of one joint after the last step.
   virtual const JointReading& reading(std::size_t joint) const = 0;
+  /// The plant to make this period's reading() and command() calls on, valid
+  /// until the next step(): this one, or for a wrapper that steps elsewhere
+  /// (ThreadedPlant) the wrapped plant once its step is done. The bus's
+  /// control loop calls it once a period instead of every call checking.
+  virtual Plant& settled() { return *this; }
 
   /// Power: an unpowered servo draws nothing and its bridge is open.
   virtual void set_powered(std::size_t joint, bool powered) = 0;

@@ -66,6 +66,8 @@ class ThreadedPlant final : public Plant {
 
   /// The wrapped plant, once no step is in flight (valid until the next step()).
   Plant& inner();
+  /// inner(): the bus's control loop then calls the wrapped plant directly.
+  Plant& settled() override { return inner(); }
   /// Blocks until no step is in flight; rethrows what that step threw.
   void wait_idle() const;
   /// Steps started so far (on the worker or inline).

@@ -102,6 +102,38 @@ TEST(ThreadedPlant, StepReturnsWhileTheInnerStepRunsAndReadingWaitsForIt) {
   EXPECT_EQ(plant.steps_started(), 1u);
 }
 
+TEST(ThreadedPlant, SettledWaitsForTheStepInFlightAndIsTheWrappedPlant) {
+  auto inner = std::make_unique<GatedPlant>();
+  GatedPlant* g = inner.get();
+  std::promise<void> release;
+  g->gate = release.get_future().share();
+  g->gated = true;
+  std::future<void> entered = g->entered.get_future();
+  ThreadedPlant plant(std::move(inner));
+
+  plant.command(0, DriveCommand{.bridge_enabled = true, .duty = 0.5});
+  plant.step();
+  ASSERT_EQ(entered.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  std::atomic<bool> called{false};
+  auto settle = std::async(std::launch::async, [&] {
+    called = true;
+    return &plant.settled();
+  });
+  while (!called) std::this_thread::yield();
+  for (int i = 0; i < 1000; ++i) std::this_thread::yield();
+  EXPECT_EQ(settle.wait_for(std::chrono::milliseconds(0)), std::future_status::timeout)
+      << "settled() returned during the step";
+  release.set_value();
+  ASSERT_EQ(settle.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  Plant* direct = settle.get();
+  EXPECT_EQ(direct, static_cast<Plant*>(g)) << "settled() is not the wrapped plant";
+  EXPECT_EQ(g->steps_done.load(), 1);
+  EXPECT_DOUBLE_EQ(direct->reading(0).position_rad, 0.5);
+
+  MujocoPlant plain(test::single_servo("LSS-ST1"));  // a plant that wraps nothing is its own settled plant
+  EXPECT_EQ(&plain.settled(), static_cast<Plant*>(&plain));
+}
+
 TEST(ThreadedPlant, CallsReachThePlantInTheOrderMade) {
   auto inner = std::make_unique<GatedPlant>();
   GatedPlant* g = inner.get();
