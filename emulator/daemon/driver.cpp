@@ -71,7 +71,12 @@ TimeUs BusDriver::resync_if_far_behind() {
 }
 
 TimeUs BusDriver::deferral_us() const {
-  return bus_.config().timing == bus::Timing::Real ? limits_.defer_us : 0;
+  if (bus_.config().timing != bus::Timing::Real) return 0;
+  return batching() ? std::max(limits_.defer_us, limits_.quiet_defer_us) : limits_.defer_us;
+}
+
+bool BusDriver::batching() const {
+  return quiet_ && limits_.quiet_defer_us > 0 && bus_.config().timing == bus::Timing::Real && bus_.wire_idle();
 }
 
 void BusDriver::advance(TimeUs to, TimeUs clock) {
@@ -95,8 +100,9 @@ TimeUs BusDriver::sync() {
 
 void BusDriver::host_input(std::span<const std::uint8_t> bytes, std::uint32_t host_baud) {
   if (stopped_) return;
-  TimeUs now = sync();
+  TimeUs now = sync();  // the periods a quiet bus left for later run first (counted late only past quiet_defer_us)
   last_host_us_ = now;
+  quiet_ = false;
   if (threaded_ && threaded_->is_inline()) {  // a host is talking: steps back on the worker
     threaded_->set_inline(false);
     ++stats_.steps_moved_to_worker;
@@ -145,22 +151,26 @@ void BusDriver::run_due() {
   }
   finish_wire_burst();
   flush();
-  steps_inline_when_quiet();
+  note_quiet();
   if (after_advance_) after_advance_(bus_.now_us());
   arm();
 }
 
-void BusDriver::steps_inline_when_quiet() {
-  if (!threaded_ || threaded_->is_inline() || !bus_.wire_idle()) return;
+void BusDriver::note_quiet() {
+  if (quiet_ || !bus_.wire_idle()) return;
   if (bus_.now_us() - last_host_us_ < limits_.inline_physics_after_quiet_us) return;
-  threaded_->set_inline(true);
-  ++stats_.steps_moved_inline;
+  quiet_ = true;
+  if (threaded_ && !threaded_->is_inline()) {
+    threaded_->set_inline(true);
+    ++stats_.steps_moved_inline;
+  }
 }
 
 TimeUs BusDriver::next_wake_us() const {
   const TimeUs next = bus_.next_event_us();
   if (next == kNever || bus_.config().timing != bus::Timing::Real) return next;
   const TimeUs output = bus_.next_output_us();
+  if (output == kNever && batching()) return next + limits_.quiet_defer_us;
   // Wait for the bytes finishing within the hold after the first, if any: a
   // byte alone (115200: the next is 87 µs away) is not held at all.
   const TimeUs held = output == kNever ? kNever : bus_.output_run_end_us(output, limits_.output_hold_us);

@@ -2,7 +2,8 @@
 // time and wakes up when the bus next has something to do (a byte finishing on
 // the wire, a physics period, a servo timer); under real timing a little later
 // where nobody can tell, so that one wake-up serves several events (the
-// output hold and the deferral of DriverLimits). Late wake-ups catch
+// output hold and the deferral of DriverLimits; on a quiet bus, several
+// physics periods a wake-up). Late wake-ups catch
 // up in bounded slices so endpoints stay served; when the bus falls far behind
 // real time (an overloaded machine) the driver re-syncs: it forgets the lost
 // time, logs a warning and carries on, as MuJoCo's simulate loop does.
@@ -65,6 +66,18 @@ struct DriverLimits {
   /// wake-up, was tried: 3 % less CPU, within noise, and the first reply
   /// after a quiet spell 80 µs later for the catch-up; not kept.)
   TimeUs defer_us = 200;
+  /// Real timing, a quiet bus (the host quiet for inline_physics_after_quiet_us,
+  /// nothing on the wire): its events (physics periods, servo timers) may run
+  /// up to this long after their due time, so that one wake-up runs several
+  /// (at a 1 ms period, 4 instead of 1). Nobody can tell while it is quiet:
+  /// nothing leaves the bus, and the control API syncs the bus before it
+  /// reads or changes it. The cost: the next host byte first runs the periods
+  /// left over (up to this much; ~75 µs of CPU each at 251 servos) before it
+  /// is heard. At 115200 and below that hides inside the query's own bytes
+  /// and the reply latency; at 921600 the first reply after a quiet spell can
+  /// leave up to ~100 µs late. Measured (docs/benchmarks.md): one wake-up a
+  /// period is ~15 % of an idle 251-servo daemon's CPU. 0: no batching.
+  TimeUs quiet_defer_us = 3'000;
 };
 
 /// Counters of the driver (benchmarks, logs).
@@ -107,7 +120,8 @@ class BusDriver {
 
   /// The virtual time of the next wake-up: the bus's next event, or under
   /// real timing up to DriverLimits::defer_us later, when no byte can leave
-  /// before then but output_hold_us (kNever: nothing to wait for).
+  /// before then but output_hold_us, and quiet_defer_us later on a quiet bus
+  /// with nothing to send (kNever: nothing to wait for).
   TimeUs next_wake_us() const;
 
   const DriverStats& stats() const { return stats_; }
@@ -126,8 +140,11 @@ class BusDriver {
   void arm();
   /// How long an event that sends no byte may wait (Real timing; see DriverLimits).
   TimeUs deferral_us() const;
-  /// Moves a ThreadedPlant's steps to the I/O thread when the host has been quiet (see DriverLimits).
-  void steps_inline_when_quiet();
+  /// Notes a quiet bus (see DriverLimits::quiet_defer_us) and moves a
+  /// ThreadedPlant's steps to the I/O thread (inline_physics_after_quiet_us).
+  void note_quiet();
+  /// Real timing, quiet, nothing on the wire: events may wait quiet_defer_us.
+  bool batching() const;
 
   io::asio::io_context& io_;
   bus::Bus& bus_;
@@ -143,6 +160,7 @@ class BusDriver {
   std::function<void(TimeUs)> after_advance_;
   physics::ThreadedPlant* threaded_ = nullptr;  // the bus's plant when it is one (MuJoCo)
   TimeUs last_host_us_ = 0;                     // virtual time of the last host bytes
+  bool quiet_ = false;                          // no host bytes for inline_physics_after_quiet_us
   TimeUs armed_for_ = kNever;
   TimeUs last_late_log_us_ = -1'000'000'000;
   bool catching_up_ = false;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/null_sink.h>
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -177,4 +178,43 @@ TEST(Driver, AMujocoBusStepsOnTheIoThreadWhileTheHostIsQuiet) {
   EXPECT_FALSE(threaded->is_inline()) << "a host is talking: the steps go back to the physics thread";
   EXPECT_EQ(driver.stats().steps_moved_to_worker, 1u);
   EXPECT_GT(threaded->steps_started(), 150u);
+}
+
+TEST(Driver, AQuietBusRunsItsPeriodsInBatchesAndTheHostEndsThem) {
+  // Nobody has talked for 200 ms: the bus is quiet and nothing is on the wire,
+  // so its next wake-up waits quiet_defer_us past the next period.
+  Rig r(bus::Timing::Real);
+  const daemon::DriverLimits limits;
+  const auto t0 = daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200);
+  r.driver->start(t0);
+  for (int i = 0; i < 1000 && r.io.poll() != 0; ++i) {
+  }
+  ASSERT_TRUE(r.bus->wire_idle());
+  EXPECT_EQ(r.driver->next_wake_us(), r.bus->next_event_us() + limits.quiet_defer_us);
+
+  // The clock jumps 2.5 ms ahead (the wake-up comes that late, as batching
+  // means it to): those periods run now and are not counted late, which at
+  // the ordinary deferral (200 us) one of them would be.
+  const std::uint64_t late0 = r.driver->stats().late_ticks, ticks0 = r.bus->counters().physics_ticks;
+  r.driver->start(t0 - std::chrono::microseconds(2'500));
+  EXPECT_GE(r.bus->counters().physics_ticks - ticks0, 2u);
+  EXPECT_EQ(r.driver->stats().late_ticks, late0) << "a quiet bus's batched periods counted as late";
+
+  // The host talks: from then on every event runs within the ordinary deferral.
+  r.write("#0QD\r");
+  int wakes = 0;
+  const std::vector<HandOver> bytes = play_wake_schedule(r, wakes);  // fails on a wake-up past defer_us
+  EXPECT_EQ(bytes.size(), 6u);  // *0QD0\r
+  EXPECT_LE(r.driver->next_wake_us(), r.bus->next_event_us() + limits.defer_us);
+}
+
+TEST(Driver, ABusTheHostTalksToDoesNotBatch) {
+  Rig r(bus::Timing::Real);
+  r.write("#0QD\r");
+  int wakes = 0;
+  play_wake_schedule(r, wakes);
+  ASSERT_TRUE(r.bus->wire_idle());
+  // The wire is idle but the host spoke a moment ago: the next period runs on time.
+  const TimeUs next = r.bus->next_event_us();
+  EXPECT_LE(r.driver->next_wake_us(), next + daemon::DriverLimits{}.defer_us);
 }
