@@ -25,20 +25,27 @@ physics::DriveCommand control_step(const ControlInput& in, const physics::JointR
   return control_step(in, sensors, motor, period_s, state, kDefaultGains);
 }
 
+void limp_step(ControllerState& state) {
+  if (state.last_mode != DriveMode::Limp) {
+    state.integral = 0.0;
+    state.last_mode = DriveMode::Limp;
+  }
+  state.last_error = 0.0;
+}
+
 physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
                                    const ControllerMotor& motor, double period_s, ControllerState& state,
                                    const ControllerGains& gains) {
   physics::DriveCommand cmd;
   cmd.ref_position_rad = in.ref_position_rad;
   cmd.ref_velocity_rad_s = in.ref_velocity_rad_s;
-
+  if (in.mode == DriveMode::Limp) {
+    limp_step(state);
+    return cmd;  // bridge open, duty 0
+  }
   if (in.mode != state.last_mode) {
     state.integral = 0.0;
     state.last_mode = in.mode;
-  }
-  if (in.mode == DriveMode::Limp) {
-    state.last_error = 0.0;
-    return cmd;  // bridge open, duty 0
   }
 
   const double v_bus = std::max(sensors.bus_voltage_v, kMinUsefulVoltage_v);

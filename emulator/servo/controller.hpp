@@ -67,6 +67,10 @@ double stiffness_gain_factor(std::int32_t stiffness);
 physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
                                    const ControllerMotor& motor, double period_s, ControllerState& state);
 
+/// A period with the bridge open (DriveMode::Limp): what control_step does to
+/// the state for one, without a ControlInput (the limp servos of an idle bus).
+void limp_step(ControllerState& state);
+
 /// The same with explicit gains.
 physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
                                    const ControllerMotor& motor, double period_s, ControllerState& state,

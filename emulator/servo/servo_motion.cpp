@@ -232,9 +232,7 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
     // A limp servo (after boot, L, safe mode: most servos of an idle bus)
     // drives nothing: no reference to compute and nothing to be stuck on.
     // The controller still sees the period, so it resets as for any limp one.
-    ControlInput limp;
-    limp.mode = DriveMode::Limp;
-    control_step(limp, sensors, spec.motor, period_s, ctrl);
+    limp_step(ctrl);
     clear_stuck();
     return limp_command();
   }

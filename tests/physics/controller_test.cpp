@@ -42,6 +42,30 @@ TEST(ControlLaw, LimpOpensTheBridge) {
   EXPECT_EQ(cmd.duty, 0.0);
 }
 
+TEST(ControlLaw, ALimpStepResetsTheStateAsALimpControlStepDoes) {
+  // Wheel mode winds up an integral; a limp period (either way) clears it and the last error.
+  ControllerState a, b;
+  ControlInput wheel;
+  wheel.mode = DriveMode::Wheel;
+  wheel.wheel_velocity_rad_s = 3.0;
+  for (int i = 0; i < 50; ++i) {
+    control_step(wheel, at_rest(), kMotor, 0.001, a);
+    control_step(wheel, at_rest(), kMotor, 0.001, b);
+  }
+  ASSERT_NE(a.integral, 0.0);
+  ControlInput limp;
+  limp.mode = DriveMode::Limp;
+  control_step(limp, at_rest(), kMotor, 0.001, a);
+  servo::limp_step(b);
+  for (const ControllerState* s : {&a, &b}) {
+    EXPECT_EQ(s->integral, 0.0);
+    EXPECT_EQ(s->last_error, 0.0);
+    EXPECT_EQ(s->last_mode, DriveMode::Limp);
+  }
+  // Back to wheel mode, both restart from the same state.
+  EXPECT_EQ(control_step(wheel, at_rest(), kMotor, 0.001, a).duty, control_step(wheel, at_rest(), kMotor, 0.001, b).duty);
+}
+
 TEST(ControlLaw, StiffnessDoublesEveryTwoSteps) {
   EXPECT_DOUBLE_EQ(servo::stiffness_gain_factor(0), 1.0);
   EXPECT_DOUBLE_EQ(servo::stiffness_gain_factor(2), 2.0);
