@@ -62,7 +62,8 @@ TimeUs BusDriver::resync_if_far_behind() {
                bus_.config().name, static_cast<double>(lag) / 1000.0, static_cast<double>(offset_us_) / 1000.0);
     return bus_.now_us();
   }
-  if (lag > limits_.late_warn_us && target - last_late_log_us_ > 5'000'000) {
+  // Behind by more than the driver means to be (a quiet bus's batching is not "behind").
+  if (lag - deferral_us() > limits_.late_warn_us && target - last_late_log_us_ > 5'000'000) {
     log_->warn("bus {}: physics behind real time by {:.1f} ms, catching up", bus_.config().name,
                static_cast<double>(lag) / 1000.0);
     last_late_log_us_ = target;

@@ -35,7 +35,7 @@ struct DriverLimits {
   TimeUs slice_us = 5'000;          ///< virtual time advanced per bus call while catching up
   TimeUs wall_budget_us = 20'000;   ///< wall time spent catching up before yielding to I/O
   TimeUs resync_lag_us = 250'000;   ///< further behind than this: forget the lag (warning)
-  TimeUs late_warn_us = 20'000;     ///< behind by more than this: "physics behind" (rate-limited)
+  TimeUs late_warn_us = 20'000;     ///< behind by more than this beyond the deferral: "physics behind" (rate-limited)
   /// Fast timing: how far the bus may run ahead of the clock to finish what is
   /// on the wire at once. A burst there lasts microseconds of virtual time
   /// (a thousandth of real timing's); finishing it in the same call hands the

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/null_sink.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <sstream>
 
 #include <chrono>
 #include <string>
@@ -217,4 +220,32 @@ TEST(Driver, ABusTheHostTalksToDoesNotBatch) {
   // The wire is idle but the host spoke a moment ago: the next period runs on time.
   const TimeUs next = r.bus->next_event_us();
   EXPECT_LE(r.driver->next_wake_us(), next + daemon::DriverLimits{}.defer_us);
+}
+
+TEST(Driver, AQuietBusBehindByItsBatchingPlusLessThanTheWarningIsNotReportedBehind) {
+  // "physics behind real time" means behind by more than the driver means to
+  // be: a quiet bus 21.5 ms behind is 18.5 ms beyond its 3 ms batching.
+  bus::BusConfig cfg;
+  cfg.boot_delay_us = 0;
+  cfg.servos.push_back({0, "LSS-ST1", 0});
+  servo::MemoryEepromStore store;
+  bus::Bus bus(cfg, std::make_unique<bus::KinematicPlant>(1), store, 0);
+  io::asio::io_context io;
+  std::ostringstream log;
+  auto logger = std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::ostream_sink_mt>(log));
+  daemon::BusDriver driver(io, bus, daemon::BusDriver::Clock::now(), logger);
+  const auto t0 = daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200);
+  driver.start(t0);  // the first catch-up (200 ms behind: reported), then quiet
+  for (int i = 0; i < 1000 && io.poll() != 0; ++i) {
+  }
+  ASSERT_NE(log.str().find("behind real time"), std::string::npos);
+  log.str("");
+  // Past the warnings' rate limit (5 s), with the bus 21.5 ms behind the clock: not reported.
+  using std::chrono::microseconds;
+  bus.advance_to(5'300'000);
+  driver.start(daemon::BusDriver::Clock::now() - microseconds(bus.now_us() + 21'500));
+  EXPECT_EQ(log.str().find("behind real time"), std::string::npos) << log.str();
+  // 25 ms behind is 22 ms beyond the batching: reported.
+  driver.start(daemon::BusDriver::Clock::now() - microseconds(bus.now_us() + 25'000));
+  EXPECT_NE(log.str().find("behind real time"), std::string::npos);
 }
