@@ -62,9 +62,7 @@ struct DriverLimits {
   /// host byte arriving, a physics period) may run up to this
   /// long after its due time, together with the next byte that does leave.
   /// Below late_tick_us, so no physics period runs late because of it.
-  /// (Deferring a quiet bus's periods a whole period, to step two at a
-  /// wake-up, was tried: 3 % less CPU, within noise, and the first reply
-  /// after a quiet spell 80 µs later for the catch-up; not kept.)
+  /// (A quiet bus defers further: quiet_defer_us.)
   TimeUs defer_us = 200;
   /// Real timing, a quiet bus (the host quiet for inline_physics_after_quiet_us,
   /// nothing on the wire): its events (physics periods, servo timers) may run
@@ -73,10 +71,10 @@ struct DriverLimits {
   /// nothing leaves the bus, and the control API syncs the bus before it
   /// reads or changes it. The cost: the next host byte first runs the periods
   /// left over (up to this much; ~75 µs of CPU each at 251 servos) before it
-  /// is heard. At 115200 and below that hides inside the query's own bytes
-  /// and the reply latency; at 921600 the first reply after a quiet spell can
-  /// leave up to ~100 µs late. Measured (docs/benchmarks.md): one wake-up a
-  /// period is ~15 % of an idle 251-servo daemon's CPU. 0: no batching.
+  /// is heard, and the thread that sleeps longer wakes up a little slower.
+  /// Measured (docs/benchmarks.md, "Third round"): 14 % less CPU for an idle
+  /// 251-servo daemon; the first reply after a quiet spell came back 77 µs
+  /// (921600) and 55 µs (115200) later at the median. 0: no batching.
   TimeUs quiet_defer_us = 3'000;
 };
 
