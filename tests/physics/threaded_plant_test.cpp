@@ -71,63 +71,58 @@ class GatedPlant final : public Plant {
   JointReading reading_;
 };
 
-TEST(ThreadedPlant, StepReturnsWhileTheInnerStepRunsAndReadingWaitsForIt) {
-  auto inner = std::make_unique<GatedPlant>();
-  GatedPlant* g = inner.get();
+/// A ThreadedPlant whose first step (at `duty`) is held at the gate on the worker.
+struct HeldStep {
+  explicit HeldStep(double duty) {
+    auto inner = std::make_unique<GatedPlant>();
+    g = inner.get();
+    g->gate = release.get_future().share();
+    g->gated = true;
+    entered = g->entered.get_future();
+    plant = std::make_unique<ThreadedPlant>(std::move(inner));
+    plant->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
+    plant->step();  // returns although the inner step is held at the gate
+  }
+  /// Calls `f` on another thread, checks that it has not returned while the
+  /// step is held, opens the gate and returns what `f` returned.
+  template <class F>
+  auto call_and_release(F f) {
+    std::atomic<bool> called{false};
+    auto result = std::async(std::launch::async, [&] {
+      called = true;
+      return f();
+    });
+    while (!called) std::this_thread::yield();
+    for (int i = 0; i < 1000; ++i) std::this_thread::yield();  // let it reach the plant if it would
+    EXPECT_EQ(result.wait_for(std::chrono::milliseconds(0)), std::future_status::timeout)
+        << "returned during the held step";
+    release.set_value();
+    EXPECT_EQ(result.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+    return result.get();
+  }
+  GatedPlant* g = nullptr;
   std::promise<void> release;
-  g->gate = release.get_future().share();
-  g->gated = true;
-  std::future<void> entered = g->entered.get_future();
-  ThreadedPlant plant(std::move(inner));
+  std::future<void> entered;
+  std::unique_ptr<ThreadedPlant> plant;
+};
 
-  plant.command(0, DriveCommand{.bridge_enabled = true, .duty = 0.25});
-  plant.step();  // returns although the inner step is held at the gate
-  ASSERT_EQ(entered.wait_for(std::chrono::seconds(10)), std::future_status::ready);
-  EXPECT_EQ(g->steps_done.load(), 0) << "step() waited for the inner step";
-
-  // reading() must wait: call it on another thread while the gate is closed, then open the gate.
-  std::atomic<bool> reading_called{false};
-  auto read = std::async(std::launch::async, [&] {
-    reading_called = true;
-    return plant.reading(0).position_rad;
-  });
-  while (!reading_called) std::this_thread::yield();
-  for (int i = 0; i < 1000; ++i) std::this_thread::yield();  // let it reach the plant if it would
-  EXPECT_EQ(read.wait_for(std::chrono::milliseconds(0)), std::future_status::timeout);
-  release.set_value();
-  ASSERT_EQ(read.wait_for(std::chrono::seconds(10)), std::future_status::ready);
-  EXPECT_DOUBLE_EQ(read.get(), 0.25);
-  EXPECT_FALSE(g->read_during_step.load()) << "reading() reached the plant during its step";
-  EXPECT_EQ(g->steps_done.load(), 1);
-  EXPECT_EQ(plant.steps_started(), 1u);
+TEST(ThreadedPlant, StepReturnsWhileTheInnerStepRunsAndReadingWaitsForIt) {
+  HeldStep h(0.25);
+  ASSERT_EQ(h.entered.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  EXPECT_EQ(h.g->steps_done.load(), 0) << "step() waited for the inner step";
+  // reading() must wait: called on another thread while the gate is closed.
+  EXPECT_DOUBLE_EQ(h.call_and_release([&] { return h.plant->reading(0).position_rad; }), 0.25);
+  EXPECT_FALSE(h.g->read_during_step.load()) << "reading() reached the plant during its step";
+  EXPECT_EQ(h.g->steps_done.load(), 1);
+  EXPECT_EQ(h.plant->steps_started(), 1u);
 }
 
 TEST(ThreadedPlant, SettledWaitsForTheStepInFlightAndIsTheWrappedPlant) {
-  auto inner = std::make_unique<GatedPlant>();
-  GatedPlant* g = inner.get();
-  std::promise<void> release;
-  g->gate = release.get_future().share();
-  g->gated = true;
-  std::future<void> entered = g->entered.get_future();
-  ThreadedPlant plant(std::move(inner));
-
-  plant.command(0, DriveCommand{.bridge_enabled = true, .duty = 0.5});
-  plant.step();
-  ASSERT_EQ(entered.wait_for(std::chrono::seconds(10)), std::future_status::ready);
-  std::atomic<bool> called{false};
-  auto settle = std::async(std::launch::async, [&] {
-    called = true;
-    return &plant.settled();
-  });
-  while (!called) std::this_thread::yield();
-  for (int i = 0; i < 1000; ++i) std::this_thread::yield();
-  EXPECT_EQ(settle.wait_for(std::chrono::milliseconds(0)), std::future_status::timeout)
-      << "settled() returned during the step";
-  release.set_value();
-  ASSERT_EQ(settle.wait_for(std::chrono::seconds(10)), std::future_status::ready);
-  Plant* direct = settle.get();
-  EXPECT_EQ(direct, static_cast<Plant*>(g)) << "settled() is not the wrapped plant";
-  EXPECT_EQ(g->steps_done.load(), 1);
+  HeldStep h(0.5);
+  ASSERT_EQ(h.entered.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  Plant* direct = h.call_and_release([&] { return &h.plant->settled(); });
+  EXPECT_EQ(direct, static_cast<Plant*>(h.g)) << "settled() is not the wrapped plant";
+  EXPECT_EQ(h.g->steps_done.load(), 1);
   EXPECT_DOUBLE_EQ(direct->reading(0).position_rad, 0.5);
 
   MujocoPlant plain(test::single_servo("LSS-ST1"));  // a plant that wraps nothing is its own settled plant
