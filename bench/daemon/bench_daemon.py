@@ -131,10 +131,32 @@ def echo_baseline(n):
 
 
 def proc_cpu_s(pid):
-    """utime + stime of a process, in seconds."""
-    with open("/proc/%d/stat" % pid) as f:
-        parts = f.read().rsplit(")", 1)[1].split()
-    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+    """CPU time of a process's threads, in seconds: the scheduler's nanoseconds on a CPU
+    (/proc/PID/task/*/schedstat) where the kernel keeps them; else utime + stime in clock
+    ticks (10 ms: 0.5 % of a core over a 2 s window)."""
+    try:
+        ns = 0
+        for tid in os.listdir("/proc/%d/task" % pid):
+            with open("/proc/%d/task/%s/schedstat" % (pid, tid)) as f:
+                ns += int(f.read().split()[0])
+        return ns * 1e-9
+    except (OSError, ValueError, IndexError):
+        with open("/proc/%d/stat" % pid) as f:
+            parts = f.read().rsplit(")", 1)[1].split()
+        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def proc_sleeps(pid):
+    """Times the process's threads went to sleep (voluntary context switches, summed over threads):
+    each one is a wake-up later."""
+    n = 0
+    for tid in os.listdir("/proc/%d/task" % pid):
+        try:
+            with open("/proc/%d/task/%s/status" % (pid, tid)) as f:
+                n += int(re.search(r"voluntary_ctxt_switches:\s+(\d+)", f.read()).group(1))
+        except OSError:
+            pass  # the thread ended meanwhile
+    return n
 
 
 class PacedEcho:

@@ -23,7 +23,7 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import bare_step_cpu, proc_cpu_s, read_ready  # noqa: E402
+from bench_daemon import bare_step_cpu, proc_cpu_s, proc_sleeps, read_ready  # noqa: E402
 
 BEHIND = "behind real time"
 
@@ -55,10 +55,11 @@ def main():
         p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"))
         ready = read_ready(p, log_path, 60)
         ready_ms = (time.monotonic() - t0) * 1000
-        c0, w0 = proc_cpu_s(p.pid), time.monotonic()
+        c0, s0, w0 = proc_cpu_s(p.pid), proc_sleeps(p.pid), time.monotonic()
         time.sleep(a.seconds)
-        c1, w1 = proc_cpu_s(p.pid), time.monotonic()
+        c1, s1, w1 = proc_cpu_s(p.pid), proc_sleeps(p.pid), time.monotonic()
         daemon = (c1 - c0) / (w1 - w0)
+        sleeps = (s1 - s0) / (w1 - w0)
         with urllib.request.urlopen(ready["control"] + "/v1/buses", timeout=10) as r:
             buses = json.loads(r.read().decode())
         p.send_signal(signal.SIGTERM)
@@ -67,8 +68,10 @@ def main():
         behind = [l for l in log.splitlines() if BEHIND in l]
         bare = bare_step_cpu(bench, mjcf, 2000) * 1000 * a.buses  # CPU s per simulated second, all buses
         print("scale: %d buses x %d servos: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
-              "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d" %
-              (a.buses, a.servos, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind)))
+              "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d; the daemon's threads "
+              "slept %.0f times a second" %
+              (a.buses, a.servos, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind),
+               sleeps))
         for b in buses:
             rt = b.get("real_time", {})
             print("scale:   %s: physics ticks %d, late %d, re-syncs %d, max lag %d us" % (
