@@ -171,12 +171,7 @@ TimeUs BusDriver::next_wake_us() const {
   const TimeUs next = bus_.next_event_us();
   if (next == kNever || bus_.config().timing != bus::Timing::Real) return next;
   const TimeUs output = bus_.next_output_us();
-  if (output == kNever && batching()) {
-    // The latest the batch may wait, moved back onto a grid of quiet_defer_us
-    // on the clock the daemon's buses share: its quiet buses wake up together.
-    const TimeUs latest = next + limits_.quiet_defer_us;
-    return std::max(next, latest - (latest + offset_us_) % limits_.quiet_defer_us);
-  }
+  if (output == kNever && batching()) return next + limits_.quiet_defer_us;
   // Wait for the bytes finishing within the hold after the first, if any: a
   // byte alone (115200: the next is 87 µs away) is not held at all.
   const TimeUs held = output == kNever ? kNever : bus_.output_run_end_us(output, limits_.output_hold_us);

@@ -67,9 +67,7 @@ struct DriverLimits {
   /// Real timing, a quiet bus (the host quiet for inline_physics_after_quiet_us,
   /// nothing on the wire): its events (physics periods, servo timers) may run
   /// up to this long after their due time, so that one wake-up runs several
-  /// (at a 1 ms period, 4 instead of 1). The wake-ups fall on a grid of this
-  /// on the clock, so the quiet buses of one daemon (which share their start)
-  /// wake up together, once for all of them. Nobody can tell while it is quiet:
+  /// (at a 1 ms period, 4 instead of 1). Nobody can tell while it is quiet:
   /// nothing leaves the bus, and the control API syncs the bus before it
   /// reads or changes it. The cost: the next host byte first runs the periods
   /// left over (up to this much; ~75 µs of CPU each at 251 servos) before it
@@ -77,7 +75,7 @@ struct DriverLimits {
   /// Measured (docs/benchmarks.md, "Third round"): 14 % less CPU for an idle
   /// 251-servo daemon; the first reply after a quiet spell came back 77 µs
   /// (921600) and 55 µs (115200) later at the median. 0: no batching.
-  TimeUs quiet_defer_us = 4'000;
+  TimeUs quiet_defer_us = 3'000;
 };
 
 /// Counters of the driver (benchmarks, logs).

@@ -185,8 +185,7 @@ TEST(Driver, AMujocoBusStepsOnTheIoThreadWhileTheHostIsQuiet) {
 
 TEST(Driver, AQuietBusRunsItsPeriodsInBatchesAndTheHostEndsThem) {
   // Nobody has talked for 200 ms: the bus is quiet and nothing is on the wire,
-  // so its next wake-up waits for the grid point of quiet_defer_us at most
-  // quiet_defer_us past the next period.
+  // so its next wake-up waits quiet_defer_us past the next period.
   Rig r(bus::Timing::Real);
   const daemon::DriverLimits limits;
   const auto t0 = daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200);
@@ -194,11 +193,7 @@ TEST(Driver, AQuietBusRunsItsPeriodsInBatchesAndTheHostEndsThem) {
   for (int i = 0; i < 1000 && r.io.poll() != 0; ++i) {
   }
   ASSERT_TRUE(r.bus->wire_idle());
-  const TimeUs next = r.bus->next_event_us(), wake = r.driver->next_wake_us();
-  EXPECT_GE(wake, next);
-  EXPECT_LE(wake, next + limits.quiet_defer_us);
-  EXPECT_EQ(wake % limits.quiet_defer_us, 0) << "not on the grid (no re-sync: virtual time is the clock's)";
-  EXPECT_GT(wake, next) << "the batch waits past the next period";
+  EXPECT_EQ(r.driver->next_wake_us(), r.bus->next_event_us() + limits.quiet_defer_us);
 
   // The clock jumps 2.5 ms ahead (the wake-up comes that late, as batching
   // means it to): those periods run now and are not counted late, which at
@@ -229,7 +224,7 @@ TEST(Driver, ABusTheHostTalksToDoesNotBatch) {
 
 TEST(Driver, AQuietBusBehindByItsBatchingPlusLessThanTheWarningIsNotReportedBehind) {
   // "physics behind real time" means behind by more than the driver means to
-  // be: a quiet bus 21.5 ms behind is 17.5 ms beyond its 4 ms batching.
+  // be: a quiet bus 21.5 ms behind is 18.5 ms beyond its 3 ms batching.
   bus::BusConfig cfg;
   cfg.boot_delay_us = 0;
   cfg.servos.push_back({0, "LSS-ST1", 0});
@@ -250,29 +245,7 @@ TEST(Driver, AQuietBusBehindByItsBatchingPlusLessThanTheWarningIsNotReportedBehi
   bus.advance_to(5'300'000);
   driver.start(daemon::BusDriver::Clock::now() - microseconds(bus.now_us() + 21'500));
   EXPECT_EQ(log.str().find("behind real time"), std::string::npos) << log.str();
-  // 25 ms behind is 21 ms beyond the batching: reported.
+  // 25 ms behind is 22 ms beyond the batching: reported.
   driver.start(daemon::BusDriver::Clock::now() - microseconds(bus.now_us() + 25'000));
   EXPECT_NE(log.str().find("behind real time"), std::string::npos);
-}
-
-TEST(Driver, TheQuietBusesOfADaemonWakeUpTogether) {
-  // Two buses started together (as the daemon starts them), both quiet, their
-  // periods a different number of ms away: they wait for the same grid point.
-  Rig a(bus::Timing::Real), b(bus::Timing::Real);
-  const auto t0 = daemon::BusDriver::Clock::now() - std::chrono::milliseconds(200);
-  a.driver->start(t0);
-  b.driver->start(t0);
-  for (int i = 0; i < 1000 && (a.io.poll() + b.io.poll()) != 0; ++i) {
-  }
-  b.bus->advance_to(b.bus->now_us() + 1'000);  // b's next period one ms after a's
-  ASSERT_NE(a.bus->next_event_us(), b.bus->next_event_us());
-  const TimeUs wa = a.driver->next_wake_us(), wb = b.driver->next_wake_us();
-  // One grid point serves both unless b's period crossed it.
-  const TimeUs grid = daemon::DriverLimits{}.quiet_defer_us;
-  if (b.bus->next_event_us() <= wa)
-    EXPECT_EQ(wa, wb);
-  else
-    EXPECT_EQ(wb, wa + grid);
-  EXPECT_EQ(wa % grid, 0);
-  EXPECT_EQ(wb % grid, 0);
 }
