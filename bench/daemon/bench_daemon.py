@@ -130,33 +130,35 @@ def echo_baseline(n):
     return rtts
 
 
+def _per_thread(pid, name, parse):
+    """Sum of parse(text of /proc/PID/task/TID/<name>) over the process's threads (one that ended
+    meanwhile counts nothing)."""
+    total = 0
+    for tid in os.listdir("/proc/%d/task" % pid):
+        try:
+            with open("/proc/%d/task/%s/%s" % (pid, tid, name)) as f:
+                total += parse(f.read())
+        except FileNotFoundError:
+            pass
+    return total
+
+
 def proc_cpu_s(pid):
     """CPU time of a process's threads, in seconds: the scheduler's nanoseconds on a CPU
-    (/proc/PID/task/*/schedstat) where the kernel keeps them; else utime + stime in clock
-    ticks (10 ms: 0.5 % of a core over a 2 s window)."""
-    try:
-        ns = 0
-        for tid in os.listdir("/proc/%d/task" % pid):
-            with open("/proc/%d/task/%s/schedstat" % (pid, tid)) as f:
-                ns += int(f.read().split()[0])
-        return ns * 1e-9
-    except (OSError, ValueError, IndexError):
-        with open("/proc/%d/stat" % pid) as f:
-            parts = f.read().rsplit(")", 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+    (/proc/PID/task/*/schedstat) where the kernel keeps them; else utime + stime, which a kernel
+    with tick accounting samples at its tick (docs/benchmarks.md, "Third round")."""
+    if os.path.exists("/proc/%d/schedstat" % pid):
+        return _per_thread(pid, "schedstat", lambda text: int(text.split()[0])) * 1e-9
+    with open("/proc/%d/stat" % pid) as f:
+        parts = f.read().rsplit(")", 1)[1].split()
+    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def proc_sleeps(pid):
     """Times the process's threads went to sleep (voluntary context switches, summed over threads):
     each one is a wake-up later."""
-    n = 0
-    for tid in os.listdir("/proc/%d/task" % pid):
-        try:
-            with open("/proc/%d/task/%s/status" % (pid, tid)) as f:
-                n += int(re.search(r"voluntary_ctxt_switches:\s+(\d+)", f.read()).group(1))
-        except OSError:
-            pass  # the thread ended meanwhile
-    return n
+    return _per_thread(pid, "status",
+                       lambda text: int(re.search(r"voluntary_ctxt_switches:\s+(\d+)", text).group(1)))
 
 
 class PacedEcho:

@@ -11,9 +11,10 @@
 //   lss_bench_bus_cost [--rounds N] [--ticks N] [--host [--inline]] [-- lss-emu options...]
 //
 // Idle (default): the booted bus left alone (steps inline, as the daemon's
-// quiet bus). --host: a host at 921600 sends #<id>QD to every ID in turn,
-// each as soon as the previous reply's last byte is out (the cost_vs.py
-// --host loop, in virtual time); the plant steps on its worker, as the
+// quiet bus). --host: a host at the bus's baud (921600 unless lss-emu options
+// are given) sends #<id>QD to every configured ID in turn, each as soon as
+// the previous reply's last byte is out (the cost_vs.py --host loop, in
+// virtual time); the plant steps on its worker, as the
 // daemon's does while a host talks, and the ratio counts this thread's CPU
 // plus the worker's step (the process's CPU); with --inline the steps stay on
 // this thread (the protocol's cost without the hand-off).
@@ -106,18 +107,20 @@ int main(int argc, char** argv) {
   const TimeUs period = bus->plant().period_us();
   std::vector<double> emu_us, bare_us, ratio;
   std::uint64_t trips = 0;
-  int id = 0;
+  std::size_t next_slot = 0;  // the host asks every configured ID in turn, at the bus's baud
   for (int r = 0; r < rounds + 1; ++r) {  // round 0 warms up
     const std::uint64_t ticks0 = bus->counters().physics_ticks;
     const TimeUs end = now + ticks * period;
     const double c0 = cpu_us(clock);
     if (host) {
       while (now < end) {
-        const std::string q = "#" + std::to_string(id) + "QD\r";
-        id = (id + 1) % 251;
+        const std::string q = "#" + std::to_string(bo.servos[next_slot].id) + "QD\r";
+        next_slot = (next_slot + 1) % bo.servos.size();
         got_reply = false;
-        bus->host_write(std::span(reinterpret_cast<const std::uint8_t*>(q.data()), q.size()), now, 921600);
-        while (!got_reply && now < end) {
+        bus->host_write(std::span(reinterpret_cast<const std::uint8_t*>(q.data()), q.size()), now, bo.baud);
+        // A round ends after a reply, never inside one: a reply left in flight would end the
+        // next round's first trip early and leave two queries in flight from then on.
+        while (!got_reply && now < end + 100'000) {
           now = bus->next_event_us();
           bus->advance_to(now);
         }
@@ -141,13 +144,16 @@ int main(int argc, char** argv) {
   }
   mj_deleteData(d);
   mj_deleteModel(m);
+  const std::string what = !host ? "idle"
+                                 : "full-speed host at " + std::to_string(bo.baud) + (steps_inline ? ", steps inline" : "");
   std::printf("bus cost (%s, %zu servos, in virtual time): %.2f us per physics tick, bare mj_step %.2f us, "
               "ratio %.3f (median of %d rounds of %d ticks; rounds:",
-              host ? (steps_inline ? "full-speed host at 921600, steps inline" : "full-speed host at 921600") : "idle", bo.servos.size(), median(emu_us), median(bare_us),
-              median(ratio), rounds, ticks);
+              what.c_str(), bo.servos.size(), median(emu_us), median(bare_us), median(ratio), rounds, ticks);
   for (double q : ratio) std::printf(" %.3f", q);
   std::printf(")");
-  if (host) std::printf("; %.0f round trips per virtual second", static_cast<double>(trips) * 1e6 / (rounds * ticks * period));
+  if (host)
+    std::printf("; %.0f round trips per virtual second",
+                static_cast<double>(trips) * 1e6 / static_cast<double>(rounds * ticks * period));
   std::printf("\n");
   return 0;
 }
