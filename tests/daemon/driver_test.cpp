@@ -195,11 +195,12 @@ TEST(Driver, AQuietBusRunsItsPeriodsInBatchesAndTheHostEndsThem) {
   ASSERT_TRUE(r.bus->wire_idle());
   EXPECT_EQ(r.driver->next_wake_us(), r.bus->next_event_us() + limits.quiet_defer_us);
 
-  // The clock jumps 2.5 ms ahead (the wake-up comes that late, as batching
-  // means it to): those periods run now and are not counted late, which at
-  // the ordinary deferral (200 us) one of them would be.
+  // The clock reads 2.5 ms past the bus (the wake-up comes that late, as
+  // batching means it to): those periods run now and are not counted late,
+  // which at the ordinary deferral (200 us) one of them would be. Set from the
+  // bus's time, not from t0: however long the machine took to get here.
   const std::uint64_t late0 = r.driver->stats().late_ticks, ticks0 = r.bus->counters().physics_ticks;
-  r.driver->start(t0 - std::chrono::microseconds(2'500));
+  r.driver->start(daemon::BusDriver::Clock::now() - std::chrono::microseconds(r.bus->now_us() + 2'500));
   EXPECT_GE(r.bus->counters().physics_ticks - ticks0, 2u);
   EXPECT_EQ(r.driver->stats().late_ticks, late0) << "a quiet bus's batched periods counted as late";
 
