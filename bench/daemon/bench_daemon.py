@@ -213,36 +213,85 @@ def physics_bench(a):
     return path if os.path.exists(path) else None
 
 
-def bare_step_cpu(bench, mjcf, steps, paced=False):
+def pin(pid, cpu):
+    """Moves every thread of process `pid` to CPU `cpu` (None: leaves them where they are).
+
+    Why: the CPUs of a VM need not be alike. On the 2-core VM of docs/benchmarks.md ("Pinned"),
+    a bare mj_step takes 60 us on CPU 0 and 90-97 us on CPU 1, run after run, so a daemon and a
+    bare step the scheduler put on different CPUs differ by half for that alone. A ratio means
+    something only between two programs on the same CPU. Threads started later inherit the
+    affinity of the thread that starts them."""
+    if cpu is None:
+        return
+    for tid in os.listdir("/proc/%d/task" % pid):
+        try:
+            os.sched_setaffinity(int(tid), {cpu})
+        except (ProcessLookupError, FileNotFoundError):
+            pass
+
+
+def cpu_list(text):
+    """--cpus: "0,1" -> [0, 1]; "none" -> [None] (nothing pinned: the scheduler places everything)."""
+    if text == "none":
+        return [None]
+    cpus = [int(c) for c in text.split(",")]
+    allowed = os.sched_getaffinity(0)
+    for c in cpus:
+        if c not in allowed:
+            raise SystemExit("--cpus: CPU %d is not one this process may use (%s)" % (c, sorted(allowed)))
+    return cpus
+
+
+def default_cpus():
+    """The first two CPUs this process may use, in turn (one window on each), or "none" on one CPU."""
+    allowed = sorted(os.sched_getaffinity(0))
+    return ",".join(str(c) for c in allowed[:2]) if len(allowed) > 1 else "none"
+
+
+def other_cpu(cpu):
+    """A CPU other than `cpu` for the host loop (None: no preference)."""
+    if cpu is None:
+        return None
+    rest = sorted(os.sched_getaffinity(0) - {cpu})
+    return rest[0] if rest else None
+
+
+def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None):
     """CPU seconds of one bare mj_step of `mjcf` (lss_bench_physics --bare-mjcf: its thread's CPU time),
-    back to back or, paced, one a millisecond (caches cold between steps, as in the daemon)."""
+    back to back or, paced, one a millisecond (caches cold between steps, as in the daemon); on CPU
+    `cpu` if given (see pin)."""
     out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps)] + (["--paced"] if paced else []),
-                         stdout=subprocess.PIPE,
+                         stdout=subprocess.PIPE, preexec_fn=(lambda: os.sched_setaffinity(0, {cpu}))
+                         if cpu is not None else None,
                          universal_newlines=True, check=True).stdout
     return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
 
 
-def cost_ratio(binary, emu, bench, bus_args, runs, window_s, steps=2000, paced=False):
+def cost_ratio(binary, emu, bench, bus_args, runs, window_s, steps=2000, paced=False, cpus=(None,)):
     """Daemon CPU per simulated second (the running `emu`, idle, real timing: one simulated second a
     second) over a bare mj_step's CPU for one simulated second (1000 steps) of the model the daemon
     writes with --write-mjcf for the same bus options, in `runs` alternating windows; the median ratio.
+    Window i pins the daemon and then the bare step to cpus[i % len(cpus)] (see pin; None: unpinned).
     With paced, also against a bare mj_step paced at 1 kHz ("ratios_paced"). None without the physics bench."""
     if not bench:
         return None
     mjcf = os.path.join(emu.dir, "bus.xml")
     subprocess.run([binary, "--pty", emu.pty + ".w", "--write-mjcf", mjcf] + bus_args, check=True)
     daemon, bare, ratios, paced_ratios = [], [], [], []
-    for _ in range(runs):
+    for i in range(runs):
+        cpu = cpus[i % len(cpus)]
+        pin(emu.proc.pid, cpu)
+        time.sleep(0.1)  # its next wake-ups run there
         c0, w0 = emu.cpu_s(), time.monotonic()
         time.sleep(window_s)
         c1, w1 = emu.cpu_s(), time.monotonic()
         d = (c1 - c0) / (w1 - w0)
-        b = bare_step_cpu(bench, mjcf, steps) * 1000
+        b = bare_step_cpu(bench, mjcf, steps, cpu=cpu) * 1000
         daemon.append(d)
         bare.append(b)
         ratios.append(d / b)
         if paced:
-            paced_ratios.append(d / (bare_step_cpu(bench, mjcf, 1000, paced=True) * 1000))
+            paced_ratios.append(d / (bare_step_cpu(bench, mjcf, 1000, paced=True, cpu=cpu) * 1000))
     return {"daemon": statistics.median(daemon), "bare": statistics.median(bare),
             "ratio": statistics.median(ratios), "ratios": ratios, "ratios_paced": paced_ratios}
 
@@ -253,7 +302,11 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--physics-bench", help="lss_bench_physics binary (default: BUILD/bench/physics/)")
     ap.add_argument("--paced-echo", help="lss_bench_paced_echo binary (default: BUILD/bench/daemon/)")
+    ap.add_argument("--cpus", default=default_cpus(),
+                    help="CPUs the cost windows take in turn, daemon and bare step on the same one (see pin), "
+                         "or 'none' (default: %(default)s)")
     a = ap.parse_args()
+    cpus = cpu_list(a.cpus)
     binary = os.path.join(a.build, "lss-emu")
     n = 500 if a.quick else 3000
 
@@ -308,7 +361,8 @@ def main():
         echo_late = echo.stop()
     # 4. CPU with 251 servos idle (physics running, nobody talking) against a bare mj_step of the
     #    very model the daemon generated (--write-mjcf), in alternating windows (see cost_ratio).
-    cost = cost_ratio(binary, emu, physics_bench(a), ["--servos", "0-250"], 5, 1.0 if a.quick else 2.0, paced=True)
+    cost = cost_ratio(binary, emu, physics_bench(a), ["--servos", "0-250"], 6 if len(cpus) > 1 else 5,
+                      1.0 if a.quick else 2.0, paced=True, cpus=cpus)
     port.close()
     emu.stop()
     print("daemon: real timing, 251 servos + MuJoCo, reply time - wire model (query + reply bytes at 10 bits/byte,"
@@ -338,9 +392,9 @@ def main():
     print("daemon: 251 servos idle: exec -> READY %.0f ms; RSS %.1f MiB" % (ready251 * 1e3, rss251 / 1024.0))
     if cost:
         print("daemon: 251 servos idle: %.1f %% of one core; bare mj_step of its --write-mjcf model at 1 kHz: %.1f %%;"
-              " daemon/bare median %.2f of %d alternating windows [%s] (target <= 1.10)" % (
+              " daemon/bare median %.2f of %d alternating windows [%s] (target <= 1.10; CPUs %s in turn)" % (
                   cost["daemon"] * 100, cost["bare"] * 100, cost["ratio"], len(cost["ratios"]),
-                  ", ".join("%.2f" % r for r in cost["ratios"])))
+                  ", ".join("%.2f" % r for r in cost["ratios"]), a.cpus))
         print("daemon:   against a bare mj_step paced at 1 kHz (cold caches, as the daemon's): daemon/bare median %.2f"
               " [%s]" % (statistics.median(cost["ratios_paced"]), ", ".join("%.2f" % r for r in cost["ratios_paced"])))
     else:

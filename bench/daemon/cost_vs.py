@@ -19,6 +19,7 @@ nothing but pace these replies through a pty, the floor of any emulator's cost t
 
 import argparse
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -27,7 +28,7 @@ import time
 import serial
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import Emu, PacedEcho, bare_step_cpu  # noqa: E402
+from bench_daemon import Emu, PacedEcho, bare_step_cpu, cpu_list, default_cpus, other_cpu, pin  # noqa: E402
 
 BUS = ["--servos", "0-250", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0"]
 
@@ -64,11 +65,16 @@ def main():
     ap.add_argument("--host", action="store_true")
     ap.add_argument("--paced-echo", help="with --host: also drive this ideal paced echo")
     ap.add_argument("--hold-us", type=int, default=50, help="the paced echo's output hold (DriverLimits)")
+    ap.add_argument("--cpus", default=default_cpus(),
+                    help="CPUs the windows take in turn: the daemons, the paced echo and the bare step of a "
+                         "window all on that one, the host loop on another (bench_daemon.pin); 'none': "
+                         "nothing pinned (default: %(default)s)")
     a = ap.parse_args()
+    cpus = cpu_list(a.cpus)
 
     emus = {"before": Emu(a.before, *BUS), "after": Emu(a.after, *BUS)}
     echo = PacedEcho(a.paced_echo, 921600, 150, a.hold_us) if a.host and a.paced_echo else None
-    echo_cpu = []
+    echo_cpu, echo_ratio = [], []
     try:
         ports = {k: booted(e) for k, e in emus.items()}
         echo_port = serial.Serial(echo.pty, 921600, timeout=0.05) if echo else None
@@ -79,6 +85,13 @@ def main():
         wakes = {"before": 0, "after": 0}       # driver wake-ups during the host windows
         trip_count = {"before": 0, "after": 0}
         for w in range(a.windows):
+            on = cpus[w % len(cpus)]
+            for e in list(emus.values()) + ([echo] if echo else []):
+                pin(e.proc.pid, on)
+            if on is not None:
+                host_cpu = other_cpu(on)
+                os.sched_setaffinity(0, {host_cpu} if host_cpu is not None else os.sched_getaffinity(0))
+            time.sleep(0.1)  # their next wake-ups run there
             cpu = {}
             if a.host:
                 order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
@@ -92,17 +105,32 @@ def main():
                     c, t = host_window(echo, echo_port, a.seconds)
                     echo_cpu.append(c)
                     print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
-            else:
+            elif on is None:  # side by side over the same seconds
                 c0 = {k: e.cpu_s() for k, e in emus.items()}
                 t0 = time.monotonic()
                 time.sleep(a.seconds)
                 wall = time.monotonic() - t0
                 cpu = {k: (e.cpu_s() - c0[k]) / wall for k, e in emus.items()}
-            bare = bare_step_cpu(a.physics_bench, mjcf, 2000) * 1000  # CPU s per simulated second
+            else:
+                # One at a time on the window's CPU, the other stopped: two daemons on one CPU evict
+                # each other's caches (the same binary read 1.13 and 1.25 x bare side by side there).
+                order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
+                for k in order:
+                    other = emus["after" if k == "before" else "before"]
+                    other.proc.send_signal(signal.SIGSTOP)
+                    time.sleep(0.3)  # past the re-sync of its own restart
+                    c0, t0 = emus[k].cpu_s(), time.monotonic()
+                    time.sleep(a.seconds)
+                    cpu[k] = (emus[k].cpu_s() - c0) / (time.monotonic() - t0)
+                    other.proc.send_signal(signal.SIGCONT)
+            bare = bare_step_cpu(a.physics_bench, mjcf, 2000, cpu=on) * 1000  # CPU s per simulated second
             for k in cpu:
                 ratio[k].append(cpu[k] / bare)
-            print("window %d: bare mj_step %.1f %% of a core; before %.1f %% (%.2f x bare), after %.1f %% "
-                  "(%.2f x bare)%s" % (w + 1, bare * 100, cpu["before"] * 100, ratio["before"][-1],
+            if echo:
+                echo_ratio.append(echo_cpu[-1] / bare)
+            print("window %d%s: bare mj_step %.1f %% of a core; before %.1f %% (%.2f x bare), after %.1f %% "
+                  "(%.2f x bare)%s" % (w + 1, "" if on is None else " (CPU %d)" % on, bare * 100,
+                                       cpu["before"] * 100, ratio["before"][-1],
                                        cpu["after"] * 100, ratio["after"][-1],
                                        "; round trips/s %.0f / %.0f" % (trips["before"][-1], trips["after"][-1])
                                        if a.host else ""))
@@ -113,8 +141,9 @@ def main():
                                          statistics.median(x / y for x, y in zip(ratio["after"], ratio["before"]))))
         if echo_cpu:
             e = statistics.median(echo_cpu)
-            print("paced echo, median %.1f %% of a core; bare mj_step + paced echo: the floor of an emulator "
-                  "serving this host in real time" % (e * 100))
+            print("paced echo, median %.1f %% of a core, %.2f x bare; bare mj_step + paced echo (%.2f x bare): "
+                  "the floor of an emulator serving this host in real time"
+                  % (e * 100, statistics.median(echo_ratio), 1 + statistics.median(echo_ratio)))
         if a.host:
             print("driver wake-ups per round trip (physics periods included): before %.2f, after %.2f" % (
                 wakes["before"] / trip_count["before"], wakes["after"] / trip_count["after"]))

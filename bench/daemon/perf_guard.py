@@ -26,7 +26,9 @@ def main():
     emu = bench_daemon.Emu(binary, "--servos", "0-250", "--boot-delay", "0.3")
     try:
         time.sleep(0.7)  # past the boot silence: every servo holding, as in the bench
-        cost = bench_daemon.cost_ratio(binary, emu, bench, ["--servos", "0-250"], 3, 1.0, steps=1000)
+        # Each window on one CPU, the daemon and the bare step together (bench_daemon.pin).
+        cpus = bench_daemon.cpu_list(bench_daemon.default_cpus())
+        cost = bench_daemon.cost_ratio(binary, emu, bench, ["--servos", "0-250"], 3, 1.0, steps=1000, cpus=cpus)
     finally:
         emu.stop()
     if cost is None:

@@ -23,7 +23,7 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import bare_step_cpu, proc_cpu_s, proc_sleeps, read_ready  # noqa: E402
+from bench_daemon import bare_step_cpu, cpu_list, pin, proc_cpu_s, proc_sleeps, read_ready  # noqa: E402
 
 BEHIND = "behind real time"
 
@@ -35,7 +35,11 @@ def main():
     ap.add_argument("--buses", type=int, default=4)
     ap.add_argument("--servos", type=int, default=251)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--cpu", default=str(min(os.sched_getaffinity(0))),
+                    help="the one CPU the daemon (from exec) and the bare steps run on (bench_daemon.pin), "
+                         "or 'none' (default: %(default)s)")
     a = ap.parse_args()
+    cpu = cpu_list(a.cpu)[0]
     binary = os.path.join(a.build, "lss-emu")
     bench = a.physics_bench or os.path.join(a.build, "bench", "physics", "lss_bench_physics")
     work = tempfile.mkdtemp(prefix="lss-bench-scale-")
@@ -52,7 +56,8 @@ def main():
 
         log_path = os.path.join(work, "log")
         t0 = time.monotonic()
-        p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"))
+        p = subprocess.Popen([binary, "--config", conf], stdout=subprocess.PIPE, stderr=open(log_path, "wb"),
+                             preexec_fn=(lambda: pin(os.getpid(), cpu)) if cpu is not None else None)
         ready = read_ready(p, log_path, 60)
         ready_ms = (time.monotonic() - t0) * 1000
         c0, s0, w0 = proc_cpu_s(p.pid), proc_sleeps(p.pid), time.monotonic()
@@ -66,11 +71,11 @@ def main():
         p.wait(30)
         log = open(log_path, errors="replace").read()
         behind = [l for l in log.splitlines() if BEHIND in l]
-        bare = bare_step_cpu(bench, mjcf, 2000) * 1000 * a.buses  # CPU s per simulated second, all buses
-        print("scale: %d buses x %d servos: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
+        bare = bare_step_cpu(bench, mjcf, 2000, cpu=cpu) * 1000 * a.buses  # CPU s per simulated second, all buses
+        print("scale: %d buses x %d servos%s: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
               "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d; the daemon's threads "
               "slept %.0f times a second" %
-              (a.buses, a.servos, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind),
+              (a.buses, a.servos, "" if cpu is None else " on CPU %d" % cpu, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind),
                sleeps))
         for b in buses:
             rt = b.get("real_time", {})
