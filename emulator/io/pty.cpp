@@ -118,6 +118,10 @@ void PtyEndpoint::read_some() {
       if (n > 0) {
         on_input_(std::span<const std::uint8_t>(read_buf_.data(), static_cast<std::size_t>(n)), host_baud());
         if (closed_) return;
+        // A short read took all the tty held: bytes after it wake the reactor again (it waits
+        // edge-triggered and runs on this thread, so the wait below is queued before it next
+        // looks), and a read to see EAGAIN would be one more system call per query.
+        if (static_cast<std::size_t>(n) < read_buf_.size()) break;
         continue;
       }
       if (n < 0 && errno == EINTR) continue;

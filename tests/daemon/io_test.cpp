@@ -123,6 +123,41 @@ TEST(Pty, HostBytesWithTheirBaudAndRepliesBackRawNoEcho) {
   ::close(client);
 }
 
+TEST(Pty, EveryWriteArrivesWhetherItFillsTheReadBufferOrNot) {
+  // The endpoint stops reading after a short read (the tty is empty then): what the
+  // host writes afterwards must still wake it, and a write larger than one read
+  // must arrive whole.
+  TempDir dir;
+  asio::io_context io;
+  std::string got;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(),
+                  [&](std::span<const std::uint8_t> b, std::uint32_t) { got.append(b.begin(), b.end()); });
+  pty.start();
+  int client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(client, 0);
+  std::string want;
+  for (int round = 0; round < 20; ++round) {
+    const std::string q = "#" + std::to_string(round) + "QD\r";
+    ASSERT_EQ(::write(client, q.data(), q.size()), static_cast<ssize_t>(q.size()));
+    want += q;
+    for (int i = 0; i < 200 && got.size() < want.size(); ++i) io.run_one_for(std::chrono::milliseconds(10));
+    ASSERT_EQ(got, want) << "round " << round;
+  }
+  std::string big(3000, 'x');  // with the pending rounds: more than one read of the tty's buffer
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>('a' + i % 26);
+  std::size_t sent = 0;
+  while (sent < big.size()) {
+    const ssize_t n = ::write(client, big.data() + sent, big.size() - sent);
+    if (n > 0) sent += static_cast<std::size_t>(n);
+    io.poll();
+  }
+  want += big;
+  for (int i = 0; i < 400 && got.size() < want.size(); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(got.size(), want.size());
+  EXPECT_EQ(got, want);
+  ::close(client);
+}
+
 TEST(Pty, RepliesNobodyCouldReadAreNotSeenByALaterClient) {
   TempDir dir;
   asio::io_context io;
@@ -285,6 +320,7 @@ TEST(HostPort, ListenAddressIsAnIpLiteral) {
   EXPECT_FALSE(parse_listen_address("0.0.0.0:9").loopback);
   EXPECT_THROW(parse_listen_address("example.org:1"), HostPortError);
 }
+
 
 }  // namespace
 }  // namespace lss::io
