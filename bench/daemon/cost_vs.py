@@ -151,7 +151,7 @@ def main():
             rt = e.get("/v1/bus")["real_time"]
             late = rt["reply_byte_late_us"]
             print("%s: driver wake-ups %d; reply-byte lateness p50 / p90 / p99 %d / %d / %d us; late ticks %d"
-                  % (k, rt["wakeups"], late["p50"], late["p90"], late["p99"], rt["late_ticks"]))
+                  % (k, rt["wakeups"], late["p50"], late["p90"], late["p99"], rt.get("late_ticks", -1)))  # -1: an older build
     finally:
         for e in emus.values():
             e.stop()
