@@ -226,8 +226,18 @@ def pin(pid, cpu):
     for tid in os.listdir("/proc/%d/task" % pid):
         try:
             os.sched_setaffinity(int(tid), {cpu})
-        except (ProcessLookupError, FileNotFoundError):
+        except OSError:  # the thread ended, or a container forbids it: that thread stays unpinned
             pass
+
+
+def _pin_self(cpu):
+    """preexec_fn of a child to run on `cpu` (see pin); a refusal leaves it unpinned."""
+    def run():
+        try:
+            os.sched_setaffinity(0, {cpu})
+        except OSError:
+            pass
+    return run
 
 
 def cpu_list(text):
@@ -261,8 +271,7 @@ def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None):
     back to back or, paced, one a millisecond (caches cold between steps, as in the daemon); on CPU
     `cpu` if given (see pin)."""
     out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps)] + (["--paced"] if paced else []),
-                         stdout=subprocess.PIPE, preexec_fn=(lambda: os.sched_setaffinity(0, {cpu}))
-                         if cpu is not None else None,
+                         stdout=subprocess.PIPE, preexec_fn=_pin_self(cpu) if cpu is not None else None,
                          universal_newlines=True, check=True).stdout
     return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
 

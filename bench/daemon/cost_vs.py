@@ -90,7 +90,10 @@ def main():
                 pin(e.proc.pid, on)
             if on is not None:
                 host_cpu = other_cpu(on)
-                os.sched_setaffinity(0, {host_cpu} if host_cpu is not None else os.sched_getaffinity(0))
+                try:
+                    os.sched_setaffinity(0, {host_cpu} if host_cpu is not None else os.sched_getaffinity(0))
+                except OSError:
+                    pass  # refused (a container): the host loop goes where the scheduler puts it
             time.sleep(0.1)  # their next wake-ups run there
             cpu = {}
             if a.host:
