@@ -230,16 +230,6 @@ def pin(pid, cpu):
             pass
 
 
-def _pin_self(cpu):
-    """preexec_fn of a child to run on `cpu` (see pin); a refusal leaves it unpinned."""
-    def run():
-        try:
-            os.sched_setaffinity(0, {cpu})
-        except OSError:
-            pass
-    return run
-
-
 def cpu_list(text):
     """--cpus: "0,1" -> [0, 1]; "none" -> [None] (nothing pinned: the scheduler places everything)."""
     if text == "none":
@@ -271,7 +261,7 @@ def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None):
     back to back or, paced, one a millisecond (caches cold between steps, as in the daemon); on CPU
     `cpu` if given (see pin)."""
     out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps)] + (["--paced"] if paced else []),
-                         stdout=subprocess.PIPE, preexec_fn=_pin_self(cpu) if cpu is not None else None,
+                         stdout=subprocess.PIPE, preexec_fn=lambda: pin(os.getpid(), cpu),
                          universal_newlines=True, check=True).stdout
     return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
 
@@ -289,8 +279,9 @@ def cost_ratio(binary, emu, bench, bus_args, runs, window_s, steps=2000, paced=F
     daemon, bare, ratios, paced_ratios = [], [], [], []
     for i in range(runs):
         cpu = cpus[i % len(cpus)]
-        pin(emu.proc.pid, cpu)
-        time.sleep(0.1)  # its next wake-ups run there
+        if cpu is not None:
+            pin(emu.proc.pid, cpu)
+            time.sleep(0.1)  # its next wake-ups run there
         c0, w0 = emu.cpu_s(), time.monotonic()
         time.sleep(window_s)
         c1, w1 = emu.cpu_s(), time.monotonic()

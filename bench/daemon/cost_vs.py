@@ -86,18 +86,14 @@ def main():
         trip_count = {"before": 0, "after": 0}
         for w in range(a.windows):
             on = cpus[w % len(cpus)]
-            for e in list(emus.values()) + ([echo] if echo else []):
-                pin(e.proc.pid, on)
             if on is not None:
-                host_cpu = other_cpu(on)
-                try:
-                    os.sched_setaffinity(0, {host_cpu} if host_cpu is not None else os.sched_getaffinity(0))
-                except OSError:
-                    pass  # refused (a container): the host loop goes where the scheduler puts it
-            time.sleep(0.1)  # their next wake-ups run there
+                for e in list(emus.values()) + ([echo] if echo else []):
+                    pin(e.proc.pid, on)
+                pin(os.getpid(), other_cpu(on))  # the host loop (and the bare step's parent)
+                time.sleep(0.1)  # their next wake-ups run there
             cpu = {}
+            order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
             if a.host:
-                order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
                 for k in order:
                     w0 = emus[k].get("/v1/bus")["real_time"]["wakeups"]
                     cpu[k], t = host_window(emus[k], ports[k], a.seconds)
@@ -117,7 +113,6 @@ def main():
             else:
                 # One at a time on the window's CPU, the other stopped: two daemons on one CPU evict
                 # each other's caches (the same binary read 1.13 and 1.25 x bare side by side there).
-                order = ["before", "after"] if w % 2 == 0 else ["after", "before"]
                 for k in order:
                     other = emus["after" if k == "before" else "before"]
                     other.proc.send_signal(signal.SIGSTOP)

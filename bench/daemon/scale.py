@@ -75,8 +75,8 @@ def main():
         print("scale: %d buses x %d servos%s: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
               "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d; the daemon's threads "
               "slept %.0f times a second" %
-              (a.buses, a.servos, "" if cpu is None else " on CPU %d" % cpu, ready_ms, a.seconds, daemon * 100, a.buses, bare * 100, daemon / bare, len(behind),
-               sleeps))
+              (a.buses, a.servos, "" if cpu is None else " on CPU %d" % cpu, ready_ms, a.seconds, daemon * 100,
+               a.buses, bare * 100, daemon / bare, len(behind), sleeps))
         for b in buses:
             rt = b.get("real_time", {})
             print("scale:   %s: physics ticks %d, late %d, re-syncs %d, max lag %d us" % (

@@ -321,6 +321,5 @@ TEST(HostPort, ListenAddressIsAnIpLiteral) {
   EXPECT_THROW(parse_listen_address("example.org:1"), HostPortError);
 }
 
-
 }  // namespace
 }  // namespace lss::io
