@@ -17,7 +17,7 @@
 #include "emulator/servo/eeprom.hpp"
 #include "fuzz/fuzz_check.hpp"
 #include "protocol/bauds.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace {
 

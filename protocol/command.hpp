@@ -20,7 +20,7 @@ enum class Kind : std::uint8_t {
 /// Every command with behaviour of its own (moves, queries derived from the
 /// sensors, RESET ...), one enumerator per distinct meaning; a few rows share one
 /// (RESET and RS). Every plain parameter command (set, store or read one value of
-/// protocol/parameters.hpp) is Cmd::Parameter, its row naming the parameter.
+/// protocol/parameter_table.hpp) is Cmd::Parameter, its row naming the parameter.
 enum class Cmd : std::uint8_t {
   // actions
   Limp, Halt,

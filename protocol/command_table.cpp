@@ -5,7 +5,7 @@
 // letters sent by the official Arduino/Python libraries and the ROS 2 bus
 // library (read, not copied). Rows with behaviour are written here; the rows of
 // plain parameters (set/store/read one value) are generated at compile time from
-// the parameter table (protocol/parameters.hpp), which holds their letters and
+// the parameter table (protocol/parameter_table.hpp), which holds their letters and
 // ranges. Lookup, the self-check and --list-commands all come from the
 // resulting rows. Pure: standard library only.
 #include <algorithm>
@@ -15,7 +15,7 @@
 
 #include "protocol/command.hpp"
 #include "protocol/command_index.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::protocol {
 namespace {
@@ -58,7 +58,7 @@ constexpr const ParamSpec& param(std::string_view key) { return kParams[param_in
 
 // clang-format off
 // Rows with behaviour of their own. Plain parameter commands (O, CO, QO, LED ...)
-// are generated from protocol/parameters.hpp below; only what a parameter row
+// are generated from protocol/parameter_table.hpp below; only what a parameter row
 // cannot say is written here.
 constexpr std::array kOwnRows = {
   // ---- actions (page: Regular #1–#15, #28–#30; Advanced A1–A5; firmware 368–370)

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "protocol/command.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::protocol {
 namespace {

@@ -16,7 +16,7 @@
 
 #include "emulator/bus/limits.hpp"
 #include "emulator/time.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::bus {
 

@@ -29,7 +29,7 @@
 #include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 #include "protocol/printable.hpp"
 
 namespace lss::daemon {

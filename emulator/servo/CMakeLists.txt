@@ -7,7 +7,7 @@ add_library(lss_servo STATIC
   servo_motion.cpp
   servo_status.cpp
   servo_queries.cpp
-  parameters.cpp
+  parameter_binding.cpp
   motion_profile.cpp
   protection.cpp
   model_table.cpp

@@ -1,5 +1,5 @@
 // EEPROM of one servo as the firmware sees it, and the storage it persists to.
-// The parameter table (protocol/parameters.hpp) decides the keys; a store only
+// The parameter table (protocol/parameter_table.hpp) decides the keys; a store only
 // keeps them safe.
 #pragma once
 

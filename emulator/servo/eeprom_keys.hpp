@@ -1,12 +1,12 @@
 // The names of a servo's EEPROM values (EepromImage keys), as a list for what a
 // config file's initial `eeprom` table may set: derived from the parameter
-// table (protocol/parameters.hpp), which is the one place they are spelled.
+// table (protocol/parameter_table.hpp), which is the one place they are spelled.
 #pragma once
 
 #include <array>
 #include <string_view>
 
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::servo::key {
 

@@ -12,7 +12,7 @@
 #include <string_view>
 
 #include "emulator/servo/controller.hpp"
-#include "emulator/servo/parameters.hpp"
+#include "emulator/servo/parameter_binding.hpp"
 
 namespace lss::servo {
 

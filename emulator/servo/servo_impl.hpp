@@ -15,7 +15,7 @@
 #include "emulator/servo/controller.hpp"
 #include "emulator/servo/model_table.hpp"
 #include "emulator/servo/motion_profile.hpp"
-#include "emulator/servo/parameters.hpp"
+#include "emulator/servo/parameter_binding.hpp"
 #include "emulator/servo/protection.hpp"
 #include "emulator/servo/servo.hpp"
 

@@ -1,4 +1,4 @@
-// The servo's binding of the parameter table (protocol/parameters.hpp): the
+// The servo's binding of the parameter table (protocol/parameter_table.hpp): the
 // session as one value per row, the factory image, the EEPROM fix-up, the
 // session rebuilt from EEPROM and the control API's session map — each one walk
 // over the rows, so adding a stored parameter adds no code here.
@@ -10,7 +10,7 @@
 #include <string>
 
 #include "emulator/servo/eeprom.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::servo {
 

@@ -1,5 +1,5 @@
-// The servo's walks over the parameter table (see parameters.hpp).
-#include "emulator/servo/parameters.hpp"
+// The servo's walks over the parameter table (see parameter_binding.hpp).
+#include "emulator/servo/parameter_binding.hpp"
 
 #include <algorithm>
 

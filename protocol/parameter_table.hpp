@@ -8,7 +8,7 @@
 // command table (command_table.cpp) generates its rows for plain parameters from
 // it at compile time, so the letters and ranges are written once and the
 // command table stays the single table of commands. The servo layer
-// (emulator/servo/parameters.*) binds the rows to its session array and EEPROM
+// (emulator/servo/parameter_binding.*) binds the rows to its session array and EEPROM
 // image by row index: the generic set/store/query, the EEPROM fix-up, the
 // factory image, session-from-EEPROM and the control API's session map all walk
 // these rows. Defaults that depend on the servo model or identity are marked so

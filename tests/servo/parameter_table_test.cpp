@@ -1,4 +1,4 @@
-// Walks the parameter table (protocol/parameters.hpp) with no per-parameter
+// Walks the parameter table (protocol/parameter_table.hpp) with no per-parameter
 // code: for every row and every model, the factory value, action → query,
 // config → query (session and EEPROM variants) → restart (a new Servo on the
 // same store) → query, out-of-range values (clamped or ignored by the row's
@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "emulator/servo/model_table.hpp"
-#include "emulator/servo/parameters.hpp"
+#include "emulator/servo/parameter_binding.hpp"
 #include "emulator/servo/servo.hpp"
 #include "protocol/command.hpp"
 #include "protocol/parser.hpp"
