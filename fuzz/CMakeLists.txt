@@ -15,7 +15,7 @@ add_custom_target(fuzz_seeds ALL DEPENDS ${LSS_FUZZ_SEEDS}/stamp)
 set(LSS_FUZZ_TARGETS parser bus front_ends rfc2217)
 set(LSS_FUZZ_LIBS_parser lss_protocol)
 set(LSS_FUZZ_LIBS_bus lss_bus)
-set(LSS_FUZZ_LIBS_front_ends lss_control lss_daemon_options lss_bus)
+set(LSS_FUZZ_LIBS_front_ends lss_control lss_options lss_bus)
 set(LSS_FUZZ_LIBS_rfc2217 lss_io)
 # Inputs that once broke an invariant are replayed with the seeds: fuzz/regressions/<target>/.
 

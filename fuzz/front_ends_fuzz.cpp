@@ -15,7 +15,7 @@
 #include "emulator/control/api.hpp"
 #include "emulator/control/bus_target.hpp"
 #include "emulator/control/scenario.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 #include "emulator/servo/eeprom.hpp"
 #include "fuzz/fuzz_check.hpp"
 

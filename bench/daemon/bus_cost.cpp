@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "emulator/bus/bus.hpp"
-#include "emulator/daemon/bus_setup.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/bus_setup.hpp"
+#include "emulator/setup/options.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/physics/threaded_plant.hpp"
 #include "emulator/servo/eeprom_store.hpp"

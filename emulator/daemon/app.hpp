@@ -12,7 +12,7 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/daemon/driver.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 #include "emulator/io/asio.hpp"
 #include "emulator/observe/sniffer.hpp"
 #include "emulator/time.hpp"

@@ -21,7 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "emulator/daemon/bus_setup.hpp"
+#include "emulator/setup/bus_setup.hpp"
 #include "emulator/daemon/driver.hpp"
 #include "emulator/daemon/event_log.hpp"
 #include "emulator/daemon/logging.hpp"

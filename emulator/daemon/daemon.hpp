@@ -8,7 +8,7 @@
 #include <string>
 
 #include "emulator/daemon/app.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 
 namespace lss::daemon {
 

@@ -10,7 +10,7 @@
 #include "emulator/bus/faults.hpp"
 #include "emulator/daemon/daemon.hpp"
 #include "emulator/daemon/logging.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 #include "emulator/observe/record_replay.hpp"
 #include "emulator/observe/sniff_cli.hpp"
 #include "protocol/command.hpp"

@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 
 namespace lss::observe {
 

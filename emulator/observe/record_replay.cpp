@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "emulator/daemon/bus_setup.hpp"
+#include "emulator/setup/bus_setup.hpp"
 #include "emulator/observe/record_options.hpp"
 
 namespace lss::observe {

@@ -1,5 +1,5 @@
 # tests/daemon: options, TOML config and validation (no I/O beyond temp files).
-lss_add_unit_test(daemon_options_test SOURCES options_test.cpp LIBS lss_daemon_options)
+lss_add_unit_test(daemon_options_test SOURCES options_test.cpp LIBS lss_options)
 # io adapters on real fds (pty, TCP), polled without sleeping.
 lss_add_unit_test(daemon_io_test SOURCES io_test.cpp LIBS lss_io)
 # The driver's lateness histogram (header only).

@@ -1,6 +1,6 @@
 // Unit tests of the daemon's options: ID lists, addresses, the TOML loader, the
 // command line and its precedence over the file, and the one-line errors.
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 
 #include <gtest/gtest.h>
 

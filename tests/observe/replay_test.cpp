@@ -14,7 +14,7 @@
 #include <functional>
 #include <random>
 
-#include "emulator/daemon/bus_setup.hpp"
+#include "emulator/setup/bus_setup.hpp"
 #include "emulator/observe/record_options.hpp"
 #include "emulator/observe/recorder.hpp"
 

@@ -1,5 +1,5 @@
 // The readers of one user-given value (see option_input.hpp).
-#include "emulator/daemon/option_input.hpp"
+#include "emulator/setup/option_input.hpp"
 
 #include "protocol/printable.hpp"
 

@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "emulator/bus/bus.hpp"
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/physics/plant.hpp"
 #include "emulator/servo/eeprom.hpp"

@@ -16,7 +16,7 @@
 
 #include <toml++/toml.h>
 
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 
 namespace lss::daemon::detail {
 

@@ -9,7 +9,7 @@
 // Adding an option: add a field to Options or BusOptions (options.hpp) and one
 // row to kOptions (bus rows set `bus`, the others `top`); read the field where
 // it is used. Nothing else lists options.
-#include "emulator/daemon/options.hpp"
+#include "emulator/setup/options.hpp"
 
 #include <algorithm>
 #include <array>
@@ -25,7 +25,7 @@
 #include "emulator/toml_text.hpp"
 
 #include "emulator/bus/limits.hpp"
-#include "emulator/daemon/option_input.hpp"
+#include "emulator/setup/option_input.hpp"
 #include "emulator/physics/servo_model.hpp"
 #include "emulator/servo/eeprom_keys.hpp"
 #include "protocol/bauds.hpp"

@@ -1,5 +1,5 @@
 // Options → bus::Bus (see bus_setup.hpp): one place for the daemon and replay.
-#include "emulator/daemon/bus_setup.hpp"
+#include "emulator/setup/bus_setup.hpp"
 
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/physics/physics.hpp"
