@@ -3,8 +3,12 @@
 // are refused at start-up with a clear error.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/physics/test_support.hpp"
 
@@ -63,6 +67,81 @@ TEST(UserMjcf, SingleServoArmHoldsItsLoadAgainstGravity) {
   EXPECT_LT(std::abs(plant.reading(0).position_rad), 0.05);
   const double kt = plant.servo_model(0).kt_nm_a();
   EXPECT_NEAR(std::abs(plant.reading(0).motor_current_a) * kt, 0.104 * 9.81 * 0.0985, 0.03);
+  EXPECT_EQ(plant.warning_count(), 0);
+}
+
+/// The hexapod's 18 joints J11 ... J63 on servos 11 ... 63 (as models/hexapod.toml maps them).
+PlantConfig hexapod(const std::string& path) {
+  PlantConfig c;
+  c.mjcf_path = path;
+  for (int leg = 1; leg <= 6; ++leg) {
+    for (int j = 1; j <= 3; ++j) c.joints.push_back(pj(10 * leg + j, "J" + std::to_string(10 * leg + j)));
+  }
+  return c;
+}
+
+/// Holds every joint at the stand pose (the walker's: feet 6 cm beyond the femur axis,
+/// 9 cm below it) for `steps` ms; returns the torso's height.
+double hold_stand_pose(MujocoPlant& plant, int steps) {
+  const double pose[3] = {0.0, 0.1536, -0.1955};  // coxa, femur, tibia (rad)
+  std::vector<servo::ControllerState> states(plant.joint_count());
+  for (std::size_t i = 0; i < plant.joint_count(); ++i) plant.set_position_rad(i, pose[i % 3]);
+  for (int k = 0; k < steps; ++k) {
+    for (std::size_t i = 0; i < plant.joint_count(); ++i) {
+      plant.command(i, servo::control_step(hold_at(pose[i % 3]), plant.reading(i),
+                                           test::motor_of(plant.servo_model(i)), 0.001, states[i]));
+    }
+    plant.step();
+  }
+  const int torso = mj_name2id(&plant.model(), mjOBJ_BODY, "torso");
+  return plant.data().xpos[3 * torso + 2];
+}
+
+double femur_current_a(const MujocoPlant& plant) {
+  double sum = 0.0;
+  for (std::size_t i = 1; i < plant.joint_count(); i += 3) sum += std::abs(plant.reading(i).motor_current_a);
+  return sum / 6.0;
+}
+
+TEST(UserMjcf, HexapodStandsOnItsFeetAndItsFemursCarryIt) {
+  test::WarningGuard guard;
+  MujocoPlant plant(hexapod(models_dir() + "/hexapod.xml"));
+  ASSERT_EQ(plant.joint_count(), 18u);
+  EXPECT_EQ(plant.joint_name(4), "J22");
+  double mass = 0.0;
+  for (int b = 0; b < plant.model().nbody; ++b) mass += plant.model().body_mass[b];
+  EXPECT_NEAR(mass, 1.5, 0.01);
+  // Standing height: the torso centre 0.10 m above the floor (models/README.md), on six feet only.
+  EXPECT_NEAR(hold_stand_pose(plant, 2000), 0.10, 0.005);
+  EXPECT_EQ(plant.data().ncon, 6);
+  const double standing = femur_current_a(plant);
+  // Each femur carries a sixth of 1.5 kg on a 6 cm lever, less its own leg: about 0.1 N m.
+  EXPECT_GT(standing * plant.servo_model(1).kt_nm_a(), 0.08);
+  EXPECT_LT(standing, 0.9) << "below the continuous current limit";
+
+  // The same robot with its torso welded 0.5 m up: the femurs carry only their legs.
+  std::ifstream in(models_dir() + "/hexapod.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"<freejoint name=\"torso\"/>", ""},
+                                 {"<body name=\"torso\" pos=\"0 0 0.125\">", "<body name=\"torso\" pos=\"0 0 0.5\">"}}) {
+    const auto at = xml.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    xml.replace(at, from.size(), to);
+  }
+  PlantConfig held = hexapod("");
+  held.mjcf_text = xml;
+  MujocoPlant in_air(held);
+  EXPECT_NEAR(hold_stand_pose(in_air, 1000), 0.5, 1e-9);
+  EXPECT_EQ(in_air.data().ncon, 0);
+  // In the air each femur holds its own leg out (~0.05 N m); standing, the floor pushes back
+  // with a sixth of the weight on the 6 cm lever (~0.15 N m), less that same leg: ~0.1 N m.
+  EXPECT_GT(standing, 1.5 * femur_current_a(in_air));
+
+  // Limp, it lies down on its belly plate (its centre 0.024 m up).
+  for (std::size_t i = 0; i < plant.joint_count(); ++i) plant.set_powered(i, false);
+  for (int k = 0; k < 3000; ++k) plant.step();
+  const int torso = mj_name2id(&plant.model(), mjOBJ_BODY, "torso");
+  EXPECT_NEAR(plant.data().xpos[3 * torso + 2], 0.024, 0.003);
   EXPECT_EQ(plant.warning_count(), 0);
 }
 
