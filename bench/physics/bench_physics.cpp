@@ -6,10 +6,11 @@
 // machine wall time mostly measures the scheduler; CPU time is the cost "on one
 // core". The wall-clock figures are printed beside them.
 // With --bare-mjcf FILE (a model lss-emu --write-mjcf wrote) it prints only the CPU
-// time of a bare mj_step of that model, as the daemon's plant edits it (motor
-// armature, friction, damping of every lss_<id> joint, servo model --model).
+// time of a bare mj_step of that file, loaded as it is: the file already holds
+// the plant's edits (motor armature, friction, damping of every servo joint), so
+// this is the daemon's physics with nothing of lss-emu around it.
 //   lss_bench_physics [--rounds N] [--sizes 1,18,251]
-//   lss_bench_physics --bare-mjcf FILE [--model LSS-ST1] [--steps N] [--paced]
+//   lss_bench_physics --bare-mjcf FILE [--steps N] [--paced [--batch N]]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -138,26 +139,13 @@ void run(int n, int rounds) {
 // Bare mj_step of a written bus model, the servos at rest (as an idle daemon's).
 // paced: one step per millisecond of wall time, sleeping between (as the daemon's physics thread,
 // whose caches go cold between steps); else back to back (caches hot).
-int run_bare_file(const std::string& path, const std::string& model, int steps, bool paced, int batch) {
-  PlantConfig c;
-  c.mjcf_path = path;
-  {
-    const lss::physics::ModelPtr probe = lss::physics::load_mjcf_file(path);
-    for (int j = 0; j < probe->njnt; ++j) {
-      const char* name = mj_id2name(probe.get(), mjOBJ_JOINT, j);
-      if (name == nullptr || std::strncmp(name, "lss_", 4) != 0) continue;
-      PlantJoint pj;
-      pj.servo_id = static_cast<std::uint8_t>(std::atoi(name + 4));
-      pj.model = model;
-      c.joints.push_back(pj);
-    }
-  }
-  MujocoPlant plant(c);
-  for (int k = 0; k < 200; ++k) plant.step();
-  mjModel* m = mj_copyModel(nullptr, &plant.model());
+int run_bare_file(const std::string& path, int steps, bool paced, int batch) {
+  // Nothing is added: a file --write-mjcf wrote already holds the plant's edits.
+  const lss::physics::ModelPtr model = lss::physics::load_mjcf_file(path);
+  mjModel* m = model.get();
   mjData* d = mj_makeData(m);
-  mj_copyData(d, m, &plant.data());
-  for (int k = 0; k < 200; ++k) mj_step(m, d);
+  mj_forward(m, d);
+  for (int k = 0; k < 400; ++k) mj_step(m, d);
   const double c0 = cpu_now_us();
   auto next = Clock::now();
   for (int k = 0; k < steps; ++k) {
@@ -166,8 +154,7 @@ int run_bare_file(const std::string& path, const std::string& model, int steps, 
   }
   const double us = (cpu_now_us() - c0) / steps;
   mj_deleteData(d);
-  mj_deleteModel(m);
-  std::printf("bare mj_step %.3f us per step (%zu joints, %d steps%s, thread CPU)\n", us, c.joints.size(), steps,
+  std::printf("bare mj_step %.3f us per step (%d joints, %d steps%s, thread CPU)\n", us, m->njnt, steps,
               !paced ? "" : batch == 1 ? ", one per ms" : ", a batch of them every few ms");
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }
@@ -177,7 +164,7 @@ int run_bare_file(const std::string& path, const std::string& model, int steps, 
 int main(int argc, char** argv) {
   int rounds = 21;
   std::vector<int> sizes = {1, 18, 251};
-  std::string bare_mjcf, model = "LSS-ST1";
+  std::string bare_mjcf;
   int steps = 2000;
   bool paced = false;
   int batch = 1;
@@ -195,8 +182,6 @@ int main(int argc, char** argv) {
       }
     } else if (std::strcmp(argv[i], "--bare-mjcf") == 0 && i + 1 < argc) {
       bare_mjcf = argv[++i];
-    } else if (std::strcmp(argv[i], "--model") == 0 && i + 1 < argc) {
-      model = argv[++i];
     } else if (std::strcmp(argv[i], "--paced") == 0) {
       paced = true;
     } else if (std::strcmp(argv[i], "--batch") == 0 && i + 1 < argc) {
@@ -204,13 +189,13 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--steps") == 0 && i + 1 < argc) {
       steps = std::max(1, std::atoi(argv[++i]));
     } else {
-      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--model NAME] [--steps N] [--paced [--batch N]]\n",
+      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--steps N] [--paced [--batch N]]\n",
                    argv[0]);
       return 2;
     }
   }
   lss::physics::install_mujoco_warning_handler();
-  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, model, steps, paced, batch);
+  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, steps, paced, batch);
   for (const int n : sizes) run(n, rounds);
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }

@@ -489,22 +489,13 @@ class Daemon final : public App {
 
 }  // namespace
 
-void write_generated_mjcf(const Options& options) {
+void write_model_mjcf(const Options& options) {
   const std::string where = "--write-mjcf = " + options.write_mjcf;
-  const BusOptions& bo = options.buses.front();
-  if (!bo.mjcf.empty())
-    throw StartupError(where + ": bus " + bo.name + " loads its own model (mjcf = " + bo.mjcf + "): nothing is generated");
-  const physics::PlantConfig pc = plant_config(bo);
-  std::string xml;
   try {
-    xml = physics::generate_bus_mjcf(pc.joints, physics::ServoModelTable::builtin().bus(), pc.period_us);
+    physics::write_simulated_mjcf(plant_config(options.buses.front()), options.write_mjcf);
   } catch (const std::exception& e) {
     throw StartupError(where + ": " + e.what());
   }
-  std::ofstream out(options.write_mjcf, std::ios::binary | std::ios::trunc);
-  if (out) out << xml;
-  out.close();
-  if (!out) throw StartupError(where + ": cannot write the file (" + std::strerror(errno) + ")");
 }
 
 int run_daemon(const Options& options, const RunHooks& hooks) {

@@ -24,10 +24,11 @@ struct RunHooks {
   std::function<void(App&)> on_ready;
 };
 
-/// Writes the MJCF the first bus would generate (its servos, models and loads) to
-/// options.write_mjcf. Throws StartupError (one line naming the file) when the bus
-/// loads its own model or the file cannot be written.
-void write_generated_mjcf(const Options& options);
+/// Writes the model the first bus simulates to options.write_mjcf: its generated
+/// MJCF, or its --mjcf model merged with the plant's per-joint edits
+/// (physics::write_simulated_mjcf). Throws StartupError (one line naming the
+/// file) on a bad model or when the file cannot be written.
+void write_model_mjcf(const Options& options);
 
 /// Builds everything, prints READY, runs until a signal; returns the exit status.
 /// Throws StartupError (message: one line) when something cannot be set up.

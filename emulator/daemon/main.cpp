@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   lss::daemon::setup_logging(cl.options.log_level);
   try {
     if (!cl.options.write_mjcf.empty()) {
-      lss::daemon::write_generated_mjcf(cl.options);
+      lss::daemon::write_model_mjcf(cl.options);
       return 0;
     }
     return lss::daemon::run_daemon(cl.options);

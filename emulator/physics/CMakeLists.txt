@@ -18,6 +18,8 @@ target_link_libraries(lss_servo_models PRIVATE lss_toml)
 add_library(lss_physics STATIC
   mujoco_model.cpp
   physics.cpp
-  threaded_plant.cpp)
+  plant_edits.cpp
+  threaded_plant.cpp
+  write_mjcf.cpp)
 target_include_directories(lss_physics PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_physics PUBLIC lss_servo_models mujoco::mujoco Threads::Threads)

@@ -35,6 +35,11 @@ struct VfsDeleter {
 std::string error_text(const char* buffer) {
   std::string s(buffer);
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  // One line (errors are reported on one): MuJoCo's parser breaks its message.
+  for (std::size_t at = s.find_first_of("\r\n"); at != std::string::npos; at = s.find_first_of("\r\n", at)) {
+    const std::size_t end = s.find_first_not_of("\r\n ", at);
+    s.replace(at, (end == std::string::npos ? s.size() : end) - at, " ");
+  }
   return s.empty() ? std::string("unknown MuJoCo error") : s;
 }
 

@@ -2,10 +2,12 @@
 // mj_step per period, the generated bus MJCF and the one joint binding.
 // The hot path (step) allocates nothing and touches a few numbers per servo.
 #include "emulator/physics/physics.hpp"
+#include "emulator/physics/plant_edits.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -28,13 +30,22 @@ std::string fmt(double v) {
   return s.str();
 }
 
+/// The shortest text that reads back as the very same double (the plant's edits).
+std::string exact(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- generated MJCF
 
-std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPhysics& bus, TimeUs period_us) {
+std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const ServoModelTable& table, TimeUs period_us) {
   std::ostringstream x;
+  const BusPhysics& bus = table.bus();
   const std::size_t n = joints.size();
+  std::vector<std::pair<std::string, std::string>> marked;
   x << "<mujoco model=\"lss-bus\">\n"
     << "  <compiler angle=\"radian\" autolimits=\"true\"/>\n"
     << "  <option timestep=\"" << fmt(static_cast<double>(period_us) * 1e-6)
@@ -49,6 +60,9 @@ std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPh
     const HornLoad& load = j.load;
     const std::string id = std::to_string(static_cast<int>(j.servo_id));
     const std::string name = j.joint_name.empty() ? default_joint_name(j.servo_id) : j.joint_name;
+    const ServoModel& model = table.get(j.model);
+    const JointEdit edit = edited_joint({.frictionloss_nm = std::max(load.friction_nm, 0.0)}, model);
+    marked.emplace_back(name, model.name);
     const double ih = bus.horn_inertia_kg_m2;
     const double e = std::max(load.inertia_kg_m2, 0.0);
     // A disc's inertia about its axis is twice that about a diameter: keeps the triangle inequality.
@@ -57,7 +71,8 @@ std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPh
     x << "    <body name=\"servo_" << id << "\" pos=\"" << fmt(0.1 * static_cast<double>(i % 16)) << ' '
       << fmt(0.1 * static_cast<double>(i / 16)) << " 0.2\">\n"
       << "      <joint name=\"" << name << "\" type=\"hinge\" axis=\"" << (load.gravity ? "0 1 0" : "0 0 1")
-      << "\" frictionloss=\"" << fmt(std::max(load.friction_nm, 0.0)) << "\"/>\n"
+      << "\" armature=\"" << exact(edit.armature_kg_m2) << "\" damping=\"" << exact(edit.damping_nm_s_rad)
+      << "\" frictionloss=\"" << exact(edit.frictionloss_nm) << "\"/>\n"
       << "      <inertial pos=\"0 0 0\" mass=\"" << fmt(bus.horn_mass_kg) << "\" diaginertia=\"" << diag << "\"/>\n"
       << "      <geom type=\"cylinder\" size=\"0.012 0.002\" zaxis=\"" << (load.gravity ? "0 1 0" : "0 0 1")
       << "\"/>\n";
@@ -69,7 +84,13 @@ std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPh
     }
     x << "    </body>\n";
   }
-  x << "  </worldbody>\n</mujoco>\n";
+  x << "  </worldbody>\n";
+  // The servos' edits are in the joints above: a plant loading this adds none.
+  if (!marked.empty()) {  // (MuJoCo refuses an empty text)
+    x << "  <custom>\n    <text name=\"" << kEditsMarker << "\" data=\"" << edits_marker_data(marked)
+      << "\"/>\n  </custom>\n";
+  }
+  x << "</mujoco>\n";
   return x.str();
 }
 
@@ -124,9 +145,6 @@ struct MujocoPlant::Slot {
   int joint = -1;
   int dof = -1;
   int qpos_adr = -1;
-  // The MJCF's own joint properties; the servo's gearbox adds to them.
-  double base_damping = 0.0;
-  double base_frictionloss = 0.0;
   // Constants of the motor, cached from the model.
   double ke = 0.0;
   double eta_ke = 0.0;
@@ -176,13 +194,14 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
   } else if (!config.mjcf_path.empty()) {
     m_ = load_mjcf_file(config.mjcf_path);
   } else {
-    m_ = load_mjcf_text(generate_bus_mjcf(config.joints, table.bus(), config.period_us), "(generated)");
+    m_ = load_mjcf_text(generate_bus_mjcf(config.joints, table, config.period_us), "(generated)");
   }
   // One fixed period; the back-EMF damping needs the Euler step (implicit in damping).
   m_->opt.timestep = static_cast<double>(period_us_) * 1e-6;
   m_->opt.integrator = mjINT_EULER;
 
   const std::vector<int> bound = bind_joints(*m_, config.joints);
+  const std::map<std::string, std::string> marked = marked_joints(*m_);
   slots_.resize(config.joints.size());
   for (std::size_t i = 0; i < slots_.size(); ++i) {
     Slot& s = slots_[i];
@@ -190,11 +209,26 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
     s.joint = bound[i];
     s.dof = m_->jnt_dofadr[s.joint];
     s.qpos_adr = m_->jnt_qposadr[s.joint];
-    s.base_damping = m_->dof_damping[s.dof];
-    s.base_frictionloss = m_->dof_frictionloss[s.dof];
+    // The servo's edits go onto the joint's own values, unless the model says it holds them already.
+    const std::string name = mj_id2name(m_.get(), mjOBJ_JOINT, s.joint);
+    const auto mark = marked.find(name);
+    if (mark == marked.end()) {
+      const JointEdit e = edited_joint({.armature_kg_m2 = m_->dof_armature[s.dof],
+                                        .damping_nm_s_rad = m_->dof_damping[s.dof],
+                                        .frictionloss_nm = m_->dof_frictionloss[s.dof]},
+                                       *s.model);
+      m_->dof_armature[s.dof] = e.armature_kg_m2;
+      m_->dof_damping[s.dof] = e.damping_nm_s_rad;
+      m_->dof_frictionloss[s.dof] = e.frictionloss_nm;
+    } else if (mark->second != s.model->name) {
+      throw PhysicsConfigError("joint \"" + name + "\" already holds the edits of an " + mark->second +
+                               " (MJCF custom text \"" + kEditsMarker + "\"), but servo " +
+                               std::to_string(static_cast<int>(config.joints[i].servo_id)) + " is an " +
+                               s.model->name + ": write the model again with --write-mjcf");
+    }
+    s.passive_damping = m_->dof_damping[s.dof];
     s.ke = s.model->ke_v_s_rad;
     s.eta_ke = s.model->kt_nm_a();
-    s.passive_damping = s.base_damping + s.model->viscous_friction_nm_s_rad;
     s.duty_limit = s.model->duty_limit;
     s.eta_ke_ke = s.eta_ke * s.ke;
     s.min_resistance_ohm = kMinResistanceFraction * s.model->r25_ohm;
@@ -202,9 +236,6 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
     s.g_ca_w_k = 1.0 / s.model->r_ca_k_w;
     s.dt_per_c_w = m_->opt.timestep / s.model->c_w_j_k;
     s.dt_per_c_c = m_->opt.timestep / s.model->c_c_j_k;
-    m_->dof_frictionloss[s.dof] = s.base_frictionloss + s.model->coulomb_friction_nm;
-    m_->dof_armature[s.dof] += s.model->armature_kg_m2;
-    m_->dof_damping[s.dof] = s.passive_damping;
     s.winding_c = ambient_c_;
     s.case_c = ambient_c_;
   }

@@ -44,8 +44,19 @@ struct PlantConfig {
   std::string mjcf_text;  ///< a user's robot given as text (tests); wins over mjcf_path
 };
 
-/// The MJCF of a bus without a user model: each servo turns a horn with its load.
-std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const BusPhysics& bus, TimeUs period_us);
+/// The MJCF of a bus without a user model: each servo turns a horn with its load,
+/// its joint already holding the plant's edits (plant_edits.hpp, written exactly:
+/// the shortest text that reads back as the same double) and marked so, i.e. the model as simulated.
+std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const ServoModelTable& table, TimeUs period_us);
+
+/// Writes to `path` the model a plant of `config` simulates (--write-mjcf): the
+/// generated MJCF, or a user's model with the plant's edits on its servo joints
+/// and the marker, written by MuJoCo's own writer (mj_saveLastXML: values to 6
+/// significant digits). Throws PhysicsConfigError on a bad model,
+/// std::runtime_error when the file cannot be written. Not thread-safe (MuJoCo
+/// keeps the last loaded XML globally).
+void write_simulated_mjcf(const PlantConfig& config, const std::string& path,
+                          const ServoModelTable& table = ServoModelTable::builtin());
 
 /// Joint of each slot in `m` (index into m->jnt_*): "lss_<id>" or the explicit name.
 /// Throws PhysicsConfigError on a missing joint, a joint that is not a hinge, two

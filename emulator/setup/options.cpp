@@ -288,8 +288,8 @@ const OptionDef kOptions[] = {
     {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_faults = true; }},
     {.key = "write_mjcf", .place = Place::CommandLine, .type_name = "FILE",
-     .help = "write the MJCF the first bus would generate (as configured) to FILE and exit: a starting point for "
-             "your own --mjcf", .default_text = "off",
+     .help = "write the model the first bus simulates to FILE and exit: its generated MJCF, or its --mjcf merged, "
+             "with the plant's per-joint motor edits in it (docs/daemon.md)", .default_text = "off",
      .top = [](const Input& in, Options& o) {
        o.write_mjcf = as_string(in);
        if (o.write_mjcf.empty()) in.fail("a file name");

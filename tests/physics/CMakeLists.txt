@@ -7,7 +7,7 @@ lss_add_unit_test(physics_model_table_test SOURCES model_table_test.cpp LIBS lss
 target_compile_definitions(physics_model_table_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
 
 lss_add_unit_test(physics_plant_test
-  SOURCES plant_test.cpp mjcf_test.cpp controller_test.cpp alloc_test.cpp
+  SOURCES plant_test.cpp mjcf_test.cpp written_model_test.cpp controller_test.cpp alloc_test.cpp
   LIBS lss_physics lss_servo)
 target_compile_definitions(physics_plant_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
 

@@ -272,13 +272,13 @@ TEST(GeneratedMjcf, CompilesForEveryLoadKind) {
   joints.push_back(pj(0));
   joints.push_back(pj(7, "", "LSS-HT1", {.inertia_kg_m2 = 0.01, .gravity = false}));
   joints.push_back(pj(200, "", "LSS-HS1", {.mass_kg = 0.3, .arm_m = 0.12, .friction_nm = 0.05}));
-  const std::string xml = generate_bus_mjcf(joints, ServoModelTable::builtin().bus(), 1000);
+  const std::string xml = generate_bus_mjcf(joints, ServoModelTable::builtin(), 1000);
   ModelPtr m = load_mjcf_text(xml, "generated");
   ASSERT_TRUE(m);
   EXPECT_EQ(m->njnt, 3);
   EXPECT_EQ(bind_joints(*m, joints), (std::vector<int>{0, 1, 2}));
-  // The load friction is in the joint; the servo's own is added by the plant.
-  EXPECT_DOUBLE_EQ(m->dof_frictionloss[2], 0.05);
+  // The load friction and the servo's own are both in the joint (the model as simulated).
+  EXPECT_DOUBLE_EQ(m->dof_frictionloss[2], 0.05 + ServoModelTable::builtin().get("LSS-HS1").coulomb_friction_nm);
 }
 
 }  // namespace
