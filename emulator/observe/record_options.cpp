@@ -29,10 +29,9 @@ void from_json(const nlohmann::json& j, ServoOptions& s) {
   if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
 }
 
-// What a replay needs to rebuild the buses. Left out on purpose: the live run's
-// outputs (sniff, trace, trace_rate_hz, sniff_format: replay takes its own
-// --sniff/--trace), write_mjcf (exits before any bus exists) and the origins
-// (where a key was set only matters to finalize()'s messages).
+// What a replay needs to rebuild the buses: the members of recorded_options()
+// below (the origins are left out too: where a key was set only matters to
+// finalize()'s messages).
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, rfc2217, baud, model, ids, mjcf, supply_mv,
                                                 ambient_dc, load, servos)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, scenario, record, state_dir, seed,
@@ -43,6 +42,51 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, s
 }  // namespace lss::daemon
 
 namespace lss::observe {
+
+namespace {
+
+constexpr std::string_view kOwnOutputs = "a live run's output: replay takes its own --sniff/--trace";
+
+// One row per option of the options table; the test RecordOptions.* checks it
+// against daemon::option_keys() and against the members written above.
+constexpr RecordedOption kRecorded[] = {
+    {"config", "config_file", ""},
+    {"pty", "pty", ""},
+    {"tcp", "tcp", ""},
+    {"rfc2217", "rfc2217", ""},
+    {"control", "control", ""},
+    {"servos", "ids", ""},
+    {"model", "model", ""},
+    {"baud", "baud", ""},
+    {"state_dir", "state_dir", ""},
+    {"boot_delay", "boot_delay_s", ""},
+    {"mjcf", "mjcf", ""},
+    {"timing", "timing", ""},
+    {"physics", "physics", ""},
+    {"seed", "seed", ""},
+    {"scenario", "scenario", ""},
+    {"record", "record", ""},
+    {"sniff", "", kOwnOutputs},
+    {"sniff_format", "", kOwnOutputs},
+    {"trace", "", kOwnOutputs},
+    {"trace_rate", "", kOwnOutputs},
+    {"allow_remote", "allow_remote", ""},
+    {"control_token_file", "control_token_file", ""},
+    {"no_auth", "no_auth", ""},
+    {"log_level", "log_level", ""},
+    {"list_commands", "list_commands", ""},
+    {"list_faults", "list_faults", ""},
+    {"write_mjcf", "", "exits before any bus exists: never part of a recorded run"},
+    {"name", "name", ""},
+    {"supply_mv", "supply_mv", ""},
+    {"ambient_dc", "ambient_dc", ""},
+    {"load", "load", ""},
+    {"servo", "servos", ""},
+};
+
+}  // namespace
+
+std::span<const RecordedOption> recorded_options() { return kRecorded; }
 
 nlohmann::json options_to_json(const daemon::Options& opts) { return opts; }
 

@@ -337,6 +337,16 @@ std::string file_keys_text(bool bus_keys) {
   return join(keys);
 }
 
+}  // namespace
+
+std::vector<OptionKey> option_keys() {
+  std::vector<OptionKey> out;
+  for (const auto& d : kOptions) out.push_back({.key = d.key, .bus = d.bus != nullptr});
+  return out;
+}
+
+namespace {
+
 // --- the file ----------------------------------------------------------------------------------
 
 // One key of a file's top level (in_bus_table false) or of a [[bus]] table.

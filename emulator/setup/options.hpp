@@ -123,6 +123,16 @@ void load_config_text(std::string_view text, std::string_view origin, Options& o
 /// (one entry per ID, refined by the file) and defaults. Throws ConfigError.
 void finalize(Options& opts);
 
+/// One row of the options table: its key, and whether it sets a bus's field
+/// (else a field of Options itself).
+struct OptionKey {
+  std::string_view key;
+  bool bus = false;
+};
+/// Every row of the options table, in table order (what reads the options
+/// from elsewhere, e.g. the record, checks itself against this).
+std::vector<OptionKey> option_keys();
+
 /// The outcome of parsing a command line.
 struct CommandLine {
   std::optional<int> exit_code;  ///< set: exit now with this status (help printed, or error reported)
