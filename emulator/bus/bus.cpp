@@ -44,6 +44,7 @@ Bus::Impl::Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromS
   env.supply_mv = config.supply_mv;
   env.ambient_dc = config.ambient_dc;
   now = ticks(std::max<TimeUs>(now_us, 0));
+  built_at = now;
   plant->set_supply_mv(env.supply_mv);
   plant->set_ambient_dc(env.ambient_dc);
   servo::ServoTiming timing{config.boot_delay_us, config.reply_latency_us};

@@ -309,7 +309,9 @@ class Bus {
   /// The active faults, in the order they were added.
   std::vector<ActiveFault> faults() const;
 
-  /// Registers a tap (not owned; must outlive the bus or be removed).
+  /// Registers a tap (not owned; must outlive the bus or be removed). A tap that
+  /// wants power events and joins while the bus is still at its construction
+  /// time hears then the power-on of every servo powered at construction.
   void add_observer(BusObserver* observer);
   void remove_observer(BusObserver* observer);
 

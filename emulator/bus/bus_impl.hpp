@@ -170,6 +170,7 @@ struct Bus::Impl {
   OutputSink sink;
 
   Ticks now = 0;
+  Ticks built_at = 0;  ///< virtual time of construction, when every servo was powered on
   // host → servos
   std::deque<HostByte> host_rx;
   Ticks host_line_free = 0;

@@ -14,6 +14,15 @@ void Bus::Impl::add_observer(BusObserver* o) {
   observers.push_back({o, o->events()});
   wanted |= o->events();
   hook_servos();
+  // The power-ons of construction happened before anyone could observe them: an
+  // observer that joins while the bus is still at that time hears them now.
+  if ((o->events() & kPowerEvents) != 0 && now == built_at) {
+    for (std::size_t i = 0; i < slots.size(); ++i) {
+      if (!slots[i].powered) continue;
+      const PowerEvent e{i, slots[i].servo->session_id(), true, now_us()};
+      o->on_power(e);
+    }
+  }
 }
 
 void Bus::Impl::remove_observer(BusObserver* o) {

@@ -48,8 +48,12 @@ TEST(SnifferLines, BootThenQueryAndReplyWithLatency) {
   Rig r({5});
   r.send("#5QD\r", kBooted);
   r.bus->advance_to(kBooted + 5000);
-  // 5 bytes at 115200 (434 µs); the reply starts after the 150 µs firmware latency.
-  ASSERT_EQ(r.lines.size(), 3u);
+  // The power-on of the bus's construction, the boot, the query and its reply: 5
+  // bytes at 115200 (434 µs); the reply starts after the 150 µs firmware latency.
+  ASSERT_EQ(r.lines.size(), 4u);
+  EXPECT_EQ(r.lines[0], R"({"t_us": 0, "wall": "2026-12-14T23:49:50.000000Z", "bus": "bus0", "event": "power", )"
+                        R"("id": 5, "on": true})");
+  r.lines.erase(r.lines.begin());
   EXPECT_EQ(r.lines[0], R"({"t_us": 1250000, "wall": "2026-12-14T23:49:51.250000Z", "bus": "bus0", "event": "boot", )"
                         R"("id": 5, "mode": "serial"})");
   EXPECT_EQ(r.lines[1], R"({"t_us": 1300435, "wall": "2026-12-14T23:49:51.300435Z", "bus": "bus0", "dir": "host", )"
@@ -125,7 +129,7 @@ TEST(SnifferLines, PowerCycleAndGarbage) {
   r.bus->power(0, bus::PowerAction::Cycle, kBooted);
   r.bus->advance_to(kBooted + 1'300'000);
   EXPECT_EQ(r.with(R"("event": "power", "id": 5, "on": false})").size(), 1u);
-  EXPECT_EQ(r.with(R"("event": "power", "id": 5, "on": true})").size(), 1u);
+  EXPECT_EQ(r.with(R"("event": "power", "id": 5, "on": true})").size(), 2u);  // construction, cycle
   EXPECT_EQ(r.with(R"("event": "boot")").size(), 2u);
   r.lines.clear();
   r.send("xyz#5QD\r", 3'000'000);
@@ -134,6 +138,24 @@ TEST(SnifferLines, PowerCycleAndGarbage) {
   ASSERT_EQ(g.size(), 1u) << "one run, announced when the '#' showed it ended";
   EXPECT_NE(g[0].find(R"("bytes": 3})"), std::string::npos) << g[0];
   EXPECT_EQ(r.with(R"("raw": "#5QD\r"})").size(), 1u);
+}
+
+TEST(SnifferLines, ThePowerOnsOfConstructionAreSniffedLikeAnyOther) {
+  Rig r({3, 5, 9});
+  const auto ons = r.with(R"("event": "power")");
+  ASSERT_EQ(ons.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(ons[i], R"({"t_us": 0, "wall": "2026-12-14T23:49:50.000000Z", "bus": "bus0", "event": "power", "id": )" +
+                          std::to_string(std::vector<int>{3, 5, 9}[i]) + R"(, "on": true})");
+  }
+  // An observer that joins once time has moved did not miss them and hears none.
+  r.bus->advance_to(1000);
+  Sniffer late(*r.bus, [](TimeUs t) { return kEpochUs + t; });
+  std::vector<std::string> late_lines;
+  late.subscribe([&](const SniffRecord& x) { late_lines.push_back(to_json_line(x)); });
+  r.bus->advance_to(kBooted);
+  EXPECT_EQ(late_lines.size(), 3u);  // the three boots only
+  for (const auto& l : late_lines) EXPECT_NE(l.find(R"("event": "boot")"), std::string::npos) << l;
 }
 
 TEST(SnifferLines, TrailingGarbageIsAnnouncedWhenTheLineFallsIdle) {
@@ -148,6 +170,7 @@ TEST(SnifferLines, TrailingGarbageIsAnnouncedWhenTheLineFallsIdle) {
 TEST(SnifferLines, NobodySubscribedMeansNoObserverOnTheBus) {
   Rig r({5});
   r.sniffer->unsubscribe(r.handle);
+  r.lines.clear();  // the power-on of construction
   EXPECT_EQ(r.sniffer->subscriber_count(), 0u);
   r.send("#5QD\r", kBooted);
   r.bus->advance_to(kBooted + 5000);
