@@ -2,12 +2,16 @@
 cost figure. An idle daemon with 251 servos and MuJoCo, its CPU per simulated second against a
 bare mj_step of the model it writes with --write-mjcf (bench_daemon.cost_ratio), the least of a
 few alternating windows (noise only ever adds CPU). Fails only when that ratio exceeds twice the
-figure recorded in perf_guard.json: the real targets stay in the bench (docs/benchmarks.md).
+figure recorded in perf_guard.json: the real targets stay in the bench (docs/benchmarks.md). Then
+the idle bus in virtual time (lss_bench_bus_cost: no wall clock, so steady), failing above the
+idle target (1.10 x bare) plus the margin recorded in perf_guard.json.
   /usr/bin/python3 bench/daemon/perf_guard.py --build BUILD"""
 
 import argparse
 import json
 import os
+import re
+import subprocess
 import sys
 import time
 
@@ -38,7 +42,22 @@ def main():
     limit = 2.0 * recorded
     print("perf guard: daemon/bare (251 servos idle) windows [%s], least %.2f; recorded %.2f, fails above %.2f" % (
         ", ".join("%.2f" % r for r in cost["ratios"]), best, recorded, limit))
-    return 0 if best <= limit else 1
+    ok = best <= limit
+    # lss-emu's own logic in virtual time (no wall clock, steady to a few %): the idle target
+    # (<= 1.10 x bare mj_step of the written model) with the margin in perf_guard.json.
+    bus_cost = os.path.join(a.build, "bench", "daemon", "lss_bench_bus_cost")
+    if os.path.exists(bus_cost):
+        cpu = bench_daemon.cpu_list(bench_daemon.default_cpus())[0]
+        out = subprocess.run([bus_cost, "--rounds", "5", "--ticks", "300"], stdout=subprocess.PIPE,
+                             universal_newlines=True, timeout=60, check=True,
+                             preexec_fn=(lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None).stdout
+        ratio = float(re.search(r"ratio ([0-9.]+)", out).group(1))
+        guard = json.load(open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "perf_guard.json")))
+        vlimit = guard["bus_cost_idle_virtual_fails_above"]
+        print("perf guard: in virtual time, idle tick / bare mj_step %.3f (target %.2f), fails above %.2f" % (
+            ratio, guard["bus_cost_idle_virtual_target"], vlimit))
+        ok = ok and ratio <= vlimit
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
