@@ -12,7 +12,7 @@ const PLOTS = [
   { title: "position / target (°)", series: ["position_ddeg", "target_ddeg"], labels: ["position", "target"], scale: 0.1 },
   { title: "current (mA)", series: ["current_ma"], labels: ["current"], scale: 1 },
   { title: "temperature (°C)", series: ["winding_dc", "case_dc"], labels: ["winding", "case"], scale: 0.1 },
-  { title: "voltage (V)", series: ["voltage_mv"], labels: ["voltage"], scale: 0.001 },
+  { title: "voltage (V)", series: ["voltage_mv"], labels: ["voltage"], scale: 0.001, digits: 3 },
 ];
 const PARAMS_EVERY_MS = 1000;
 
@@ -22,14 +22,14 @@ let shownId = null;
 let seen = -1;
 let paramsAt = 0;
 let paramsBusy = false;
+let onScreen = true;     // the plots are redrawn only while the panel is visible
 
 /// Builds the panel inside `root`.
 export function mount(r) {
   root = r;
   title = el("h2", {}, "servo");
   plotsBox = el("div", { class: "plots" });
-  modeSelect = el("select", { "data-field": "mode-choice" },
-    ...["serial", "rc_position", "rc_wheel"].map((m) => el("option", { value: m }, m)));
+  modeSelect = el("select", { "data-field": "mode-choice" }); // options: GET /v1/schema "modes"
   modeNow = el("span", { "data-field": "mode" });
   const store_ = el("button", { "data-action": "store-mode", onclick: storeMode }, "store");
   paramsBody = el("tbody", {});
@@ -39,10 +39,11 @@ export function mount(r) {
     el("div", { class: "mode" }, "mode now: ", modeNow, " · after the next power cycle: ", modeSelect, store_,
        el("span", { class: "hint" }, " (the LSS button menu's choice, kept in EEPROM)")),
     el("div", { class: "params-box" }, el("table", { class: "params" },
-       el("thead", {}, el("tr", {}, el("th", {}, "parameter"), el("th", {}, "letters"), el("th", {}, "session"),
+       el("thead", {}, el("tr", {}, el("th", {}, "parameter"), el("th", {}, "commands"), el("th", {}, "session"),
                         el("th", {}, "EEPROM"), el("th", {}, "unit"))),
        paramsBody)));
   root.classList.add("empty");
+  new IntersectionObserver((es) => { onScreen = es[es.length - 1].isIntersecting; seen = -1; }).observe(root);
 }
 
 function storeMode() {
@@ -62,7 +63,8 @@ function makeGraphs() {
     const g = new Dygraph(box, [[0].concat(p.series.map(() => null))], {
       labels: ["t"].concat(p.labels), legend: "always", labelsDiv: legend, labelsSeparateLines: false, height: 110,
       xlabel: "", axisLabelFontSize: 11, colors: ["#1f77b4", "#d95f02"], connectSeparatedPoints: false,
-      axes: { x: { axisLabelFormatter: (x) => Number(x).toFixed(0) + " s" } },
+      digitsAfterDecimal: p.digits || 1,
+      axes: { x: { axisLabelFormatter: (x) => Number(x).toFixed(0) + " s" }, y: { pixelsPerLabel: 18, axisLabelWidth: 44 } },
     });
     return { g, p, box };
   });
@@ -95,7 +97,7 @@ async function loadParams(id) {
       const d = defs.find((x) => x.key === k) || {};
       const sv = s.session && k in s.session ? String(s.session[k]) : "";
       const ev = s.eeprom && k in s.eeprom ? String(s.eeprom[k]) : "";
-      return el("tr", { "data-param": k, title: d.doc || "" }, el("td", {}, k), el("td", {}, d.letters || ""),
+      return el("tr", { "data-param": k, title: d.doc || "" }, el("td", {}, k), el("td", {}, [d.query, d.config, d.action].filter(Boolean).join(" ")),
                 el("td", { "data-field": "session" }, sv), el("td", { "data-field": "eeprom" }, ev), el("td", {}, d.unit || ""));
     });
     paramsBody.replaceChildren(...rows);
@@ -107,8 +109,14 @@ async function loadParams(id) {
   }
 }
 
+let modesFrom = null;
+
 /// Called by the page's animation frame: redraws the plots when a new state arrived.
 export function frame(now) {
+  if (store.schema && store.schema.modes && modesFrom !== store.schema) {
+    modesFrom = store.schema;
+    modeSelect.replaceChildren(...store.schema.modes.map((m) => el("option", { value: m }, m)));
+  }
   if (store.selected !== shownId) {
     shownId = store.selected;
     root.classList.toggle("empty", shownId === null);
@@ -124,7 +132,7 @@ export function frame(now) {
   const t = "servo " + shownId + (s ? " · " + s.model : "");
   if (title.textContent !== t) title.textContent = t;
   if (now - paramsAt > PARAMS_EVERY_MS) { paramsAt = now; loadParams(shownId); }
-  if (seen === store.version.state) return;
+  if (seen === store.version.state || !onScreen) return;
   seen = store.version.state;
   const h = store.history.get(shownId);
   if (!h || !h.t_s.size) return;

@@ -13,6 +13,9 @@ let builtFrom = null;   // the store.world object the scene was built from
 let drawnPoses = -1;
 let dirty = true;
 let fitted = false;
+let visible = true;     // the canvas is on screen (nothing is drawn while it is not)
+let lastPoses = null;   // the poses last applied: a frame is drawn only when one moved
+const STILL = 1e-5;     // m, or quaternion units: below this a pose has not moved
 
 function material(rgba) {
   const [r, g, b, a] = rgba || [0.5, 0.5, 0.5, 1];
@@ -100,6 +103,7 @@ function build(w) {
 }
 
 function fit() {
+  scene.updateMatrixWorld(true); // the bodies' poses, before their geoms are measured
   const bb = new THREE.Box3();
   scene.traverse((o) => {
     if (o.isMesh && o.geometry.type !== "PlaneBufferGeometry") bb.expandByObject(o);
@@ -109,11 +113,18 @@ function fit() {
   const r = Math.max(0.05, bb.getSize(new THREE.Vector3()).length());
   camera.near = r / 100;
   camera.far = r * 100;
-  camera.position.set(c.x + 1.1 * r, c.y - 1.3 * r, c.z + 0.8 * r);
+  camera.position.set(c.x + 0.8 * r, c.y - 0.95 * r, c.z + 0.55 * r);
   camera.updateProjectionMatrix();
   controls.target.copy(c);
   controls.update();
   fitted = true;
+}
+
+function moved(ps) {
+  if (!lastPoses || lastPoses.length !== ps.length) return true;
+  for (let i = 0; i < ps.length; i++)
+    for (let k = 0; k < 7; k++) if (Math.abs(ps[i][k] - lastPoses[i][k]) > STILL) return true;
+  return false;
 }
 
 /// Builds the view inside `root` (a canvas, or a note when there is no world).
@@ -131,6 +142,7 @@ export function mount(root) {
   controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.addEventListener("change", () => { dirty = true; });
   new ResizeObserver(() => { dirty = true; }).observe(box);
+  new IntersectionObserver((es) => { visible = es[es.length - 1].isIntersecting; dirty = true; }).observe(box);
 }
 
 /// Called by the page's animation frame: rebuilds on a new world, applies the latest poses, draws.
@@ -147,15 +159,20 @@ export function frame() {
     note.hidden = !!has;
     if (!has) { scene = null; return; }
     build(w);
+    lastPoses = null;
     dirty = true;
   }
   if (!scene) return;
   if (store.poses && drawnPoses !== store.version.poses) {
     drawnPoses = store.version.poses;
     const ps = store.poses.poses;
-    for (let i = 0; i < ps.length && i < bodies.length; i++) setPose(bodies[i], ps[i]);
-    dirty = true;
+    if (moved(ps)) {
+      for (let i = 0; i < ps.length && i < bodies.length; i++) setPose(bodies[i], ps[i]);
+      lastPoses = ps;
+      dirty = true;
+    }
   }
+  if (!visible) return;
   const wpx = box.clientWidth, hpx = box.clientHeight;
   const size = renderer.getSize(new THREE.Vector2());
   if (wpx && hpx && (size.x !== wpx || size.y !== hpx)) {
