@@ -305,6 +305,8 @@ std::string check_parameters() {
     if (p.min > p.max) return name + ": min > max";
     if (p.from == DefaultFrom::Table && !param_value_ok(p, p.factory_default)) return name + ": invalid default";
     if (!p.session && (!p.action.empty() || p.config_changes_session)) return name + ": no session value to set";
+    if (!p.stored && (!p.session || !p.config.empty() || p.from != DefaultFrom::Table))
+      return name + ": a session-only value needs a session value, no config form and a table default";
     if (p.summary.empty()) return name + ": no summary";
   }
   return {};

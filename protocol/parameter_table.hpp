@@ -59,6 +59,9 @@ struct ParamSpec {
   ValueUse config_value;       ///< Optional: a config command without a value stores the session value
   std::string_view units;
   std::string_view summary;    ///< one line for --list-commands and the docs
+  /// false: a session value only, never in EEPROM (no config form, no EEPROM
+  /// key): power-on and RESET set it to factory_default (the broadcast slots).
+  bool stored = true;
 };
 
 /// True when v is a valid value of the row (range and check).
@@ -80,6 +83,16 @@ constexpr ParamSpec row(std::string_view key, std::string_view action, std::stri
                         ValueUse config_value = ValueUse::Required) {
   return {key, action, config, query, min, max, rule, def, from, session, config_changes_session, check,
           config_value, units, summary};
+}
+/// A session value that is never stored (ParamSpec::stored false): set by an
+/// action, read by a query, back to `def` at power-on and RESET.
+constexpr ParamSpec session_only(std::string_view key, std::string_view action, std::string_view query,
+                                 std::int32_t min, std::int32_t max, std::int32_t def, std::string_view units,
+                                 std::string_view summary) {
+  ParamSpec p = row(key, action, "", query, min, max, RangeRule::Ignore, def, units, summary);
+  p.config_changes_session = false;
+  p.stored = false;
+  return p;
 }
 }  // namespace param_detail
 
@@ -136,6 +149,12 @@ inline constexpr std::array kParams = [] {
         DefaultFrom::Table, ValueCheck::Range, false, false),
     row("first_position_ddeg", "", "", "", -1800, 1800, kClamp, 0, "0.1 deg",
         "First position at power-on; absent: none (CFD/QFD)", DefaultFrom::None, ValueCheck::Range, false, false),
+    // Broadcast slots (beta firmware; DESIGN.md "Newer firmware", docs/protocol-notes.md "Broadcast slots"):
+    // session values only, cleared by power-off and RESET. The bus reads them to lay out the answers.
+    session_only("broadcast_slot_count", "SLOTCOUNT", "QSLOTCOUNT", 0, 254, 0, "slots",
+                 "Broadcast slots in a broadcast query's answer (0: slots off); session only"),
+    session_only("broadcast_slot", "SLOT", "QSLOT", -1, 253, -1, "slot",
+                 "This servo's broadcast slot, 0..SLOTCOUNT-1 (-1: none); session only"),
   };
 }();
 // clang-format on

@@ -7,6 +7,6 @@ target_include_directories(lss_faults PUBLIC ${LSS_INCLUDE_ROOT})
 add_library(lss_kinematic_plant STATIC kinematic_plant.cpp)
 target_include_directories(lss_kinematic_plant PUBLIC ${LSS_INCLUDE_ROOT})
 
-add_library(lss_bus STATIC bus.cpp fault_effects.cpp host_line.cpp observers.cpp power.cpp scheduler.cpp wire.cpp)
+add_library(lss_bus STATIC broadcast_slots.cpp bus.cpp fault_effects.cpp host_line.cpp observers.cpp power.cpp scheduler.cpp wire.cpp)
 target_include_directories(lss_bus PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_bus PUBLIC lss_servo lss_protocol lss_kinematic_plant lss_faults)

@@ -193,6 +193,18 @@ struct Bus::Impl {
   TimeUs garbage_run_us = 0;
   const protocol::Frame* frame_delivered = nullptr;  ///< the frame whose replies are being queued
   std::vector<AppliedFault> applied;   ///< faults that acted on the reply being queued
+  // broadcast slots (broadcast_slots.cpp): replies to a broadcast query line
+  // held per servo until the line ends, then laid out in slot order
+  struct HeldReply {
+    std::string text;          ///< as the servo meant it
+    std::string_view letters;  ///< the reply's letters (the command table's, static)
+    Ticks query_end = 0;       ///< the last byte of the query it answers
+  };
+  std::vector<std::vector<HeldReply>> slot_held;  ///< per servo (bus slot index)
+  std::vector<std::string_view> slot_line_queries;  ///< the line's held queries' letters, in order
+  std::uint64_t slot_line_frame = 0;  ///< counters.frames_in of the last frame in slot_line_queries
+  std::int32_t slot_line_count = 0;   ///< largest SLOTCOUNT among the servos holding replies
+  std::uint32_t slot_line_baud = 0;   ///< the baud the line was heard at
   // physics
   Ticks next_physics = 0;
   // faults
@@ -231,7 +243,8 @@ struct Bus::Impl {
   void track_raw(const HostByte& hb, std::uint64_t garbage, bool frame_done);
   void announce_frame(const protocol::Frame& frame, std::uint32_t baud, TimeUs t);
   /// A reply queued (start on the wire known) or dropped (start kNeverTicks).
-  void announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ticks start);
+  void announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ticks start,
+                      std::string_view letters, Ticks query_end, int broadcast_slot);
   void announce_collision(const Tx& a, const Tx& b, Ticks at);
   void announce_power(std::size_t i, bool on);
   void announce_fault(const ActiveFault& f, FaultChange change);
@@ -249,9 +262,20 @@ struct Bus::Impl {
   /// A frame reaches every powered servo listening at `baud` (after faults).
   void deliver(const protocol::Frame& frame, std::uint32_t baud);
 
+  // ---- broadcast_slots.cpp ----
+  /// Holds servo i's reply to a broadcast query while its slots are on (true:
+  /// held, or dropped beyond the bound); false: not a slot answer.
+  bool hold_for_slot(std::size_t i, std::string_view text, std::string_view letters);
+  /// The host line ended: the held replies go on the line in slot order.
+  void end_slot_line();
+
   // ---- wire.cpp: servos → host ----
-  /// A servo's reply, ready at ready_us: faults, then a transmission on the line.
+  /// A servo's reply, ready at ready_us: held for its broadcast slot, or transmitted.
   void enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us);
+  /// Faults, then a transmission on the line no earlier than `ready`; false when
+  /// a fault dropped it. broadcast_slot: the slot it answers in (-1 none).
+  bool transmit(std::size_t i, std::string_view meant, std::string_view letters, Ticks ready, Ticks query_end,
+                int broadcast_slot);
   /// When a reply the servo timed ready_us (now_us() + a firmware delay) may start.
   Ticks reply_ready(TimeUs ready_us) const;
   /// Flips `n` distinct bits of `text` (all of them if it has fewer).

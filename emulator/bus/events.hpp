@@ -35,7 +35,7 @@ struct AppliedFault {
 
 /// A reply a servo sent (or meant to send, when a fault dropped it).
 struct ReplyEvent {
-  std::size_t slot = 0;
+  std::size_t slot = 0;          ///< the servo's place on the bus (not its broadcast slot)
   std::uint8_t id = 0;           ///< the servo's session ID
   std::string_view cmd;          ///< the reply's letters ("QD"); empty when unknown
   std::string_view text;         ///< as the servo meant it, "*5QD1443\r"
@@ -44,6 +44,7 @@ struct ReplyEvent {
   TimeUs query_end_us = 0;       ///< the last byte of the query it answers
   std::span<const AppliedFault> faults;  ///< the faults that changed it, in the order they acted
   bool dropped = false;          ///< a drop_reply fault removed it
+  int broadcast_slot = -1;       ///< the broadcast slot (SLOT) it answered a broadcast query in; -1: none
 };
 
 /// Two transmissions overlapped on the servo→host line.

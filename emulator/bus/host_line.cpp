@@ -51,6 +51,7 @@ void Bus::Impl::arrive(const HostByte& hb) {
   } else if (line_end) {
     line_open = false;
   }
+  if (line_end) end_slot_line();  // broadcast_slots.cpp: held slot answers go out
 }
 
 void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {

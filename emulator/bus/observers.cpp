@@ -64,15 +64,17 @@ void Bus::Impl::announce_frame(const protocol::Frame& frame, std::uint32_t baud,
   host_raw.clear();
 }
 
-void Bus::Impl::announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ticks start) {
+void Bus::Impl::announce_reply(std::size_t i, std::string_view meant, std::string_view wire, Ticks start,
+                               std::string_view letters, Ticks query_end, int broadcast_slot) {
   ReplyEvent e;
   e.slot = i;
   e.id = slots[i].servo->session_id();
-  e.cmd = frame_delivered ? frame_delivered->spec->reply : std::string_view{};
+  e.cmd = letters;
   e.text = meant;
   e.wire = wire;
   e.start_us = us(start);
-  e.query_end_us = now_us();
+  e.query_end_us = us(query_end);
+  e.broadcast_slot = broadcast_slot;
   e.faults = applied;
   e.dropped = start == kNeverTicks;
   notify(kReplyEvents, [&](BusObserver* o) { o->on_reply(e); });

@@ -3,6 +3,7 @@
 // observers and the output sink.
 #include "emulator/bus/bus_impl.hpp"
 
+#include "protocol/frame.hpp"
 #include "protocol/reply.hpp"
 
 namespace lss::bus {
@@ -34,10 +35,16 @@ Bus::Impl::Ticks Bus::Impl::reply_ready(TimeUs ready_us) const {
 }
 
 void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeUs ready_us) {
+  if (!slots[i].powered || reply.size == 0) return;
+  const std::string_view letters = frame_delivered ? frame_delivered->spec->reply : std::string_view{};
+  if (hold_for_slot(i, reply.view(), letters)) return;
+  transmit(i, reply.view(), letters, reply_ready(ready_us), now, -1);
+}
+
+bool Bus::Impl::transmit(std::size_t i, std::string_view meant, std::string_view letters, Ticks ready,
+                         Ticks query_end, int broadcast_slot) {
   Slot& s = slots[i];
-  if (!s.powered || reply.size == 0) return;
-  std::string text(reply.view());
-  Ticks ready = reply_ready(ready_us);
+  std::string text(meant);
   const bool observed = wants(kReplyEvents);
   if (observed) applied.clear();
   // What the faults did; counted only once the reply is known to go out, so a
@@ -53,9 +60,9 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
           ++counters.replies_dropped;
           if (observed) {
             applied.push_back({f.active.id, spec.kind});
-            announce_reply(i, reply.view(), {}, kNeverTicks);
+            announce_reply(i, meant, {}, kNeverTicks, letters, query_end, broadcast_slot);
           }
-          return;
+          return false;
         }
         break;
       case FaultKind::DelayReply:
@@ -99,8 +106,9 @@ void Bus::Impl::enqueue_reply(std::size_t i, const protocol::Reply& reply, TimeU
   s.tx_free = tx.start + wire_ticks(tx.bytes.size(), tx.baud);
   if (delivering) line_this_frame_end = std::max(line_this_frame_end, s.tx_free);
   ++counters.replies_out;
-  if (observed) announce_reply(i, reply.view(), tx.bytes, tx.start);
+  if (observed) announce_reply(i, meant, tx.bytes, tx.start, letters, query_end, broadcast_slot);
   line.push_back(std::move(tx));
+  return true;
 }
 
 void Bus::Impl::flip_bits(std::string& text, std::int32_t n) {

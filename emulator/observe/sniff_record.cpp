@@ -63,6 +63,10 @@ void json_frame_fields(std::string& out, const SniffRecord& r) {
   if (r.kind == SniffKind::Servo) {
     field(out, "latency_us");
     if (r.latency_us) append_int(out, *r.latency_us); else out += "null";
+    if (r.broadcast_slot) {  // only on a slot answer: other reply lines keep their fields
+      field(out, "broadcast_slot");
+      append_int(out, *r.broadcast_slot);
+    }
   }
 }
 
@@ -144,6 +148,7 @@ std::string text_body(const SniffRecord& r) {
     case SniffKind::Servo: {
       std::string s = text_escape(r.raw);
       if (r.latency_us) s += " (+" + std::to_string(*r.latency_us) + " us)";
+      if (r.broadcast_slot) s += " [broadcast slot " + std::to_string(*r.broadcast_slot) + "]";
       return s;
     }
     case SniffKind::Collision: {
@@ -308,6 +313,7 @@ std::optional<SniffRecord> parse_json_line(std::string_view line, std::string* e
     }
     get_if(j, "raw", r.raw);
     if (auto it = j.find("latency_us"); it != j.end() && it->is_number_integer()) r.latency_us = it->get<TimeUs>();
+    if (auto it = j.find("broadcast_slot"); it != j.end() && it->is_number_integer()) r.broadcast_slot = it->get<int>();
     get_if(j, "ids", r.ids);
     get_if(j, "noise", r.noise);
     get_if(j, r.kind == SniffKind::Dropped ? "lines" : "bytes", r.bytes);

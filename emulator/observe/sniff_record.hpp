@@ -48,6 +48,7 @@ struct SniffRecord {
   std::string value_text;               ///< replies whose value is not a number ("LSS-ST1")
   std::string raw;                      ///< frames: bytes as on the wire; Fault: the reply as meant
   std::optional<TimeUs> latency_us;     ///< replies: start − the query's last byte
+  std::optional<int> broadcast_slot;    ///< replies: the broadcast slot (SLOT) it answered in; none: not a slot answer
   std::vector<int> ids;                 ///< Collision: the servos
   bool noise = false;                   ///< Collision: a noise byte was involved
   std::uint64_t bytes = 0;              ///< Garbage: bytes; Dropped: lines

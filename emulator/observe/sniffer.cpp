@@ -86,6 +86,7 @@ void Sniffer::on_reply(const bus::ReplyEvent& e) {
   decode_reply_value(e.text, e.cmd, r.value, r.value_text);
   r.raw = std::string(e.wire);
   r.latency_us = e.start_us - e.query_end_us;
+  if (e.broadcast_slot >= 0) r.broadcast_slot = e.broadcast_slot;
   publish(r);
 }
 

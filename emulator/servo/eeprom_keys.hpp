@@ -10,10 +10,19 @@
 
 namespace lss::servo::key {
 
-/// Every key, in the parameter table's order.
+/// Number of stored rows (session-only rows such as the broadcast slots have no EEPROM key).
+inline constexpr std::size_t kStoredCount = [] {
+  std::size_t n = 0;
+  for (const auto& p : protocol::kParams) n += p.stored;
+  return n;
+}();
+
+/// Every stored key, in the parameter table's order.
 inline constexpr auto kAll = [] {
-  std::array<std::string_view, protocol::kParamCount> keys{};
-  for (std::size_t i = 0; i < keys.size(); ++i) keys[i] = protocol::kParams[i].key;
+  std::array<std::string_view, kStoredCount> keys{};
+  std::size_t n = 0;
+  for (const auto& p : protocol::kParams)
+    if (p.stored) keys[n++] = p.key;
   return keys;
 }();
 

@@ -20,7 +20,7 @@ const std::string& key_of(std::size_t row) {
 EepromImage factory_image(const FactoryValues& factory) {
   EepromImage img;
   for (std::size_t i = 0; i < kParams.size(); ++i)
-    if (kParams[i].from != DefaultFrom::None) img[key_of(i)] = factory[i];
+    if (kParams[i].stored && kParams[i].from != DefaultFrom::None) img[key_of(i)] = factory[i];
   return img;
 }
 
@@ -30,6 +30,7 @@ EepromImage fix_up_eeprom(const EepromImage& stored, const FactoryValues& factor
   EepromImage img = stored;
   for (std::size_t i = 0; i < kParams.size(); ++i) {
     const protocol::ParamSpec& p = kParams[i];
+    if (!p.stored) continue;  // a session-only key in a stored image is kept like any unknown key
     const std::string& key = key_of(i);
     auto it = img.lower_bound(key);
     if (it == img.end() || it->first != key) {
@@ -46,10 +47,19 @@ Session session_from_eeprom(const EepromImage& image) {
   Session s;
   for (std::size_t i = 0; i < kParams.size(); ++i) {
     if (!kParams[i].session) continue;
+    if (!kParams[i].stored) {
+      s[i] = kParams[i].factory_default;  // session only: back to its default
+      continue;
+    }
     auto it = image.find(key_of(i));
     s[i] = it == image.end() ? 0 : it->second;
   }
   return s;
+}
+
+void clear_session_only(Session& session) {
+  for (std::size_t i = 0; i < kParams.size(); ++i)
+    if (!kParams[i].stored) session[i] = kParams[i].factory_default;
 }
 
 std::map<std::string, std::int32_t> session_map(const Session& session) {

@@ -39,6 +39,8 @@ inline constexpr std::size_t kTorqueMax = protocol::param_index("torque_max_perm
 inline constexpr std::size_t kCurrentSoftLimit = protocol::param_index("current_soft_limit_ms");
 inline constexpr std::size_t kRcMode = protocol::param_index("rc_mode");
 inline constexpr std::size_t kFirstPosition = protocol::param_index("first_position_ddeg");
+inline constexpr std::size_t kBroadcastSlotCount = protocol::param_index("broadcast_slot_count");
+inline constexpr std::size_t kBroadcastSlot = protocol::param_index("broadcast_slot");
 }  // namespace param
 
 /// The key of a row, as the EEPROM image spells it (made once per row, so a
@@ -64,8 +66,12 @@ EepromImage factory_image(const FactoryValues& factory);
 /// (first position). Unknown keys are kept.
 EepromImage fix_up_eeprom(const EepromImage& stored, const FactoryValues& factory);
 
-/// THE place a session is built from EEPROM (power-on, RESET, DEFAULT).
+/// THE place a session is built from EEPROM (power-on, RESET, DEFAULT);
+/// session-only rows (not stored) get their table default.
 Session session_from_eeprom(const EepromImage& image);
+
+/// Sets the session-only rows (not stored) back to their defaults (power-off).
+void clear_session_only(Session& session);
 
 /// The session values by key, for the control API (rows with a session value).
 std::map<std::string, std::int32_t> session_map(const Session& session);

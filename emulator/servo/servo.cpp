@@ -128,6 +128,7 @@ void Servo::power_off(TimeUs now_us) {
   m.safe = SafeReason::None;
   m.go_limp();
   m.target_deg.reset();
+  clear_session_only(m.session);  // the broadcast slots are lost with the power
   // An unpowered servo measures nothing and draws nothing: its snapshot shows
   // 0 mA, 0 mV, no motion, and the position and temperature it last read.
   m.sensors.supply_current_a = m.sensors.motor_current_a = 0.0;
@@ -160,6 +161,12 @@ TimeUs Servo::next_deadline_us() const {
 
 physics::DriveCommand Servo::control(const physics::JointReading& sensors, TimeUs now_us, double period_s) {
   return impl_->control(sensors, now_us, period_s);
+}
+
+BroadcastSlots Servo::broadcast_slots() const {
+  const Impl& m = *impl_;
+  if (m.state != PowerState::Serial) return {};
+  return {m.session[param::kBroadcastSlotCount], m.session[param::kBroadcastSlot]};
 }
 
 std::uint8_t Servo::session_id() const { return impl_->session_id(); }

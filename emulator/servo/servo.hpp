@@ -80,6 +80,18 @@ struct ServoEvent {
 };
 using ServoEventFn = std::function<void(const ServoEvent& event)>;
 
+/// A servo's broadcast slots (SLOTCOUNT / SLOT, docs/protocol-notes.md
+/// "Broadcast slots"), as the bus reads them to lay out a broadcast answer.
+struct BroadcastSlots {
+  std::int32_t count = 0;  ///< SLOTCOUNT: 0 slots off
+  std::int32_t slot = -1;  ///< SLOT; -1 none
+
+  /// Slots are on for this servo: broadcast queries wait for its slot.
+  bool on() const { return count > 0; }
+  /// It answers broadcast queries in slot `slot` (a slot inside the count).
+  bool answers() const { return on() && slot >= 0 && slot < count; }
+};
+
 /// Called for every reply the firmware wants to send: the text and the earliest
 /// virtual time its first byte may start on the wire.
 using ReplyFn = std::function<void(const protocol::Reply& reply, TimeUs ready_us)>;
@@ -110,6 +122,9 @@ class Servo {
 
   /// Once per physics period: sensors in, drive command out (profile, control law, protection).
   physics::DriveCommand control(const physics::JointReading& sensors, TimeUs now_us, double period_s);
+
+  /// Its broadcast slots now; off ({0, -1}) unless it listens in serial mode.
+  BroadcastSlots broadcast_slots() const;
 
   std::uint8_t session_id() const;     ///< the ID it answers to now
   std::uint32_t session_baud() const;  ///< the baud it listens and talks at now

@@ -60,7 +60,8 @@ void Servo::Impl::parameter_command(const Frame& f, TimeUs now_us, const ReplyFn
   const auto row = static_cast<std::size_t>(f.spec->param);
   const protocol::ParamSpec& p = protocol::kParams[row];
   if (f.spec->kind == Kind::Query) {
-    const bool stored = f.value.value_or(0) == 1 || !p.session;
+    // QSLOT1 of a session-only row has no EEPROM value to read: the session's.
+    const bool stored = (f.value.value_or(0) == 1 && p.stored) || !p.session;
     reply(protocol::format_reply(session_id(), f.spec->reply, stored ? ee(row) : session[row]),
           now_us + timing.reply_latency_us);
     return;

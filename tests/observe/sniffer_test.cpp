@@ -62,6 +62,32 @@ TEST(SnifferLines, BootThenQueryAndReplyWithLatency) {
                         R"("id": 5, "cmd": "QD", "value": 0, "raw": "*5QD0\r", "latency_us": 150})");
 }
 
+TEST(SnifferLines, SlotAnswersCarryTheirBroadcastSlot) {
+  Rig r({1, 2});
+  r.send("#254SLOTCOUNT2#2SLOT0#1SLOT1\r", kBooted);
+  r.send("#254QD\r", kBooted + 10'000);
+  r.send("#1QD\r", kBooted + 20'000);
+  r.bus->advance_to(kBooted + 30'000);
+  const auto servos = r.with(R"("dir": "servo")");
+  ASSERT_EQ(servos.size(), 3u);
+  // Slot order, not bus order: servo 2 (slot 0) first, then servo 1 (slot 1) after 6 bytes + the latency.
+  EXPECT_NE(servos[0].find(R"("id": 2, "cmd": "QD", "value": 0, "raw": "*2QD0\r", "latency_us": 150, "broadcast_slot": 0})"),
+            std::string::npos) << servos[0];
+  EXPECT_NE(servos[1].find(R"("id": 1, "cmd": "QD", "value": 0, "raw": "*1QD0\r", "latency_us": 821, "broadcast_slot": 1})"),
+            std::string::npos) << servos[1];
+  // A reply to its own ID is no slot answer: no broadcast_slot field.
+  EXPECT_EQ(servos[2].find("broadcast_slot"), std::string::npos) << servos[2];
+  SniffRecord rec;
+  rec.kind = SniffKind::Servo;
+  rec.raw = "*1QD0\r";
+  rec.latency_us = 821;
+  rec.broadcast_slot = 1;
+  EXPECT_NE(to_text_line(rec).find("*1QD0 (+821 us) [broadcast slot 1]"), std::string::npos) << to_text_line(rec);
+  const auto back = parse_json_line(servos[1]);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->broadcast_slot, 1);
+}
+
 TEST(SnifferLines, SloppyGroupLinesKeepEachFramesRawBytes) {
   Rig r({0, 5});
   r.send("#0qd#5 QD\r", kBooted);

@@ -114,6 +114,9 @@ TEST_P(ParameterRow, FactoryValueAndMaps) {
   Bench b(store, model);
   const ServoSnapshot s = b.servo().snapshot();
   EXPECT_EQ(s.session.count(std::string(p.key)), p.session ? 1u : 0u);
+  if (!p.stored) {
+    EXPECT_EQ(s.eeprom.count(std::string(p.key)), 0u);  // session only: never in EEPROM
+  }
   if (p.from == protocol::DefaultFrom::None) {
     EXPECT_EQ(s.eeprom.count(std::string(p.key)), 0u);
     return;
@@ -135,7 +138,19 @@ TEST_P(ActionRow, SetsTheSessionOnly) {
     Bench b(store, model);
     EXPECT_TRUE(b.send(std::string(p.action) + std::to_string(v)).empty());  // never answered
     EXPECT_EQ(b.read(p, 0), v);
-    EXPECT_EQ(b.read(p, 1), def);
+    // A session-only row has no EEPROM value: its query with modifier 1 reads the session.
+    EXPECT_EQ(b.read(p, 1), p.stored ? def : v);
+    if (!p.stored) {
+      EXPECT_EQ(b.servo().eeprom().count(std::string(p.key)), 0u);
+      b.send("RESET");  // RESET ends the session: back to the default
+      b.servo().tick(2 * kBootUs);
+      EXPECT_EQ(b.read(p, 0), def);
+      b.send(std::string(p.action) + std::to_string(v));
+      b.servo().power_off(2 * kBootUs);  // so does a power-off
+      b.servo().power_on(2 * kBootUs);
+      b.servo().tick(3 * kBootUs);
+      EXPECT_EQ(b.read(p, 0), def);
+    }
   }
   Bench again(store, model);
   EXPECT_EQ(again.read(p, 0), def);
