@@ -10,6 +10,13 @@ endforeach()
 # Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
 set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
 
+# Broadcast slots driven as Lynxmotion's ROS 2 bus plugin drives them (slots_loop.cpp, C++): 600
+# periods at 60 Hz, 18 servos at 921600, about 11 s. The same program is the loop-rate benchmark
+# (--bench N, docs/benchmarks.md).
+add_executable(lss_slots_loop slots_loop.cpp)
+add_test(NAME e2e_broadcast_slots COMMAND lss_slots_loop --lss-emu $<TARGET_FILE:lss-emu>)
+set_tests_properties(e2e_broadcast_slots PROPERTIES LABELS e2e TIMEOUT 120)
+
 # The control API's end-to-end tests (test_control_*.py, test_faults_*.py).
 include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
 
