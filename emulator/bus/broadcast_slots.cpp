@@ -3,7 +3,8 @@
 // broadcast queries are held until the host's line ends; then every servo
 // holding replies answers in its SLOT's turn, slot k starting when slot k-1's
 // last byte has left plus the reply latency. A slot nobody answers is passed
-// over after the time nominal replies would have taken. Everything is counted
+// over after the time nominal replies would have taken; a line's slot 0 waits
+// for an earlier line's slot answers to end. Everything is counted
 // in wire ticks, so fast timing gives the same bytes as real timing.
 #include "emulator/bus/bus_impl.hpp"
 
@@ -52,7 +53,10 @@ void Bus::Impl::end_slot_line() {
   std::size_t nominal_bytes = 0;
   for (std::string_view l : slot_line_queries) nominal_bytes += 1 + kNominalIdDigits + l.size() + kNominalValueChars + 1;
   const Ticks silent = wire_ticks(nominal_bytes, slot_line_baud);
-  Ticks start = reply_ready(now_us() + config.reply_latency_us);  // slot 0: the latency after the line's last byte
+  // Slot 0: the latency after the line's last byte, or after the last byte of
+  // an earlier line's slot answers still on the wire (the servos hear the wire
+  // busy), whichever is later.
+  Ticks start = std::max(reply_ready(now_us() + config.reply_latency_us), slot_answers_end + latency);
   for (std::int32_t k = 0; k < slot_line_count; ++k) {
     Ticks end = start;
     bool sent = false;
@@ -63,6 +67,7 @@ void Bus::Impl::end_slot_line() {
       for (const HeldReply& r : slot_held[i]) sent |= transmit(i, r.text, r.letters, start, r.query_end, k);
       end = std::max(end, slots[i].tx_free);  // two servos in one slot: both transmit, they collide
     }
+    if (sent) slot_answers_end = std::max(slot_answers_end, end);
     start = (sent ? end : start + silent) + latency;
   }
   for (auto& held : slot_held) held.clear();

@@ -205,6 +205,7 @@ struct Bus::Impl {
   std::uint64_t slot_line_frame = 0;  ///< counters.frames_in of the last frame in slot_line_queries
   std::int32_t slot_line_count = 0;   ///< largest SLOTCOUNT among the servos holding replies
   std::uint32_t slot_line_baud = 0;   ///< the baud the line was heard at
+  Ticks slot_answers_end = 0;         ///< the last byte of the slot answers laid out so far
   // physics
   Ticks next_physics = 0;
   // faults

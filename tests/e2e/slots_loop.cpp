@@ -13,6 +13,7 @@
 //   lss_slots_loop --lss-emu PATH --bench N       N periods as fast as the bus allows: request, wait
 //                                                 for the 54th reply, moves line, next; prints the rate
 //   --periods N, --rate HZ                        the e2e loop's length and rate
+//   -- ARGS...                                    more lss-emu options (e.g. --sniff FILE --sniff-format text)
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -57,7 +58,7 @@ void sleep_until(double t_s) {
 /// lss-emu in a temporary directory, its READY line read; SIGTERM at the end.
 class Daemon {
  public:
-  Daemon(const std::string& binary, const std::string& servos, int baud) {
+  Daemon(const std::string& binary, const std::string& servos, int baud, const std::vector<std::string>& extra) {
     char tmpl[] = "/tmp/lss-slots-XXXXXX";
     if (mkdtemp(tmpl) == nullptr) die("mkdtemp failed");
     dir_ = tmpl;
@@ -72,8 +73,13 @@ class Daemon {
       const int err = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (err >= 0) dup2(err, 2);
       close(out[0]);
-      execl(binary.c_str(), binary.c_str(), "--state-dir", state.c_str(), "--pty", pty.c_str(), "--boot-delay",
-            "0.3", "--servos", servos.c_str(), "--baud", baud_s.c_str(), static_cast<char*>(nullptr));
+      std::vector<std::string> args = {binary, "--state-dir", state, "--pty", pty, "--boot-delay", "0.3",
+                                       "--servos", servos, "--baud", baud_s};
+      args.insert(args.end(), extra.begin(), extra.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(binary.c_str(), argv.data());
       _exit(127);
     }
     close(out[1]);
@@ -210,6 +216,7 @@ class ReplyStream {
         if (partial_.size() < 64) partial_ += c;
         continue;
       }
+      reply_bytes_ += partial_.size() + 1;
       check(partial_);
       partial_.clear();
     }
@@ -217,6 +224,8 @@ class ReplyStream {
   std::size_t per_period() const { return joints_.size() * kStateLetters.size(); }
   std::size_t received() const { return received_; }
   std::size_t errors() const { return errors_; }
+  /// Bytes of every complete reply so far, '\r' included.
+  std::size_t reply_bytes() const { return reply_bytes_; }
   /// QD of joint j in period p (valid once received).
   int qd(std::size_t p, std::size_t j) const { return qd_[p * joints_.size() + j]; }
 
@@ -244,6 +253,7 @@ class ReplyStream {
   std::string partial_;
   std::size_t received_ = 0;
   std::size_t errors_ = 0;
+  std::size_t reply_bytes_ = 0;
   std::vector<int> qd_;
 };
 
@@ -299,11 +309,18 @@ int run_e2e(Port& port, const std::vector<Joint>& joints, int periods, double ra
   std::size_t on_time = 0;  // periods whose 54 replies were all in when the next period began (the plugin's read)
   const double period_s = 1.0 / rate_hz;
   const double t0 = now_s() + 0.05;
-  double worst_late_s = 0.0;
+  double worst_late_s = 0.0, prev_send = 0.0;
+  int shifted = 0;
   for (int k = 0; k < periods; ++k) {
-    const double at = t0 + k * period_s;
+    // A period this program began late (a loaded machine) must not make the next request
+    // overtake the answers to this one: the next waits at least 3/4 of a period (12.5 ms at
+    // 60 Hz; the answers take about 8 ms). A real-time controller keeps its periods as well.
+    const double nominal = t0 + k * period_s;
+    const double at = std::max(nominal, prev_send + 0.75 * period_s);
+    shifted += at > nominal;
     sleep_until(at);
-    worst_late_s = std::max(worst_late_s, now_s() - at);
+    prev_send = now_s();
+    worst_late_s = std::max(worst_late_s, prev_send - at);
     stream.feed(port.read_available());
     if (k > 0 && stream.received() >= static_cast<std::size_t>(k) * stream.per_period()) ++on_time;
     port.write_all(kStateRequest);
@@ -336,10 +353,10 @@ int run_e2e(Port& port, const std::vector<Joint>& joints, int periods, double ra
     final_err = std::max(final_err, std::abs(double(final_read.qd(0, j) - commanded.back()[j])));
 
   std::printf("lss_slots_loop: %d periods at %.0f Hz, %zu/%zu replies, %zu out of order or malformed, "
-              "%zu/%d periods complete by the next period's read, host wake-up late by up to %.1f ms; "
-              "|QD - D| mean %.1f max %.1f (0.1 deg), at rest %.1f\n",
+              "%zu/%d periods complete by the next period's read, host wake-up late by up to %.1f ms "
+              "(%d periods shifted); |QD - D| mean %.1f max %.1f (0.1 deg), at rest %.1f\n",
               periods, rate_hz, stream.received(), total, stream.errors(), on_time, periods, worst_late_s * 1e3,
-              mean_err / 1.0, max_err, final_err);
+              shifted, mean_err, max_err, final_err);
   bool ok = true;
   const auto fail = [&](const char* why) {
     std::fprintf(stderr, "FAIL: %s\n", why);
@@ -350,8 +367,8 @@ int run_e2e(Port& port, const std::vector<Joint>& joints, int periods, double ra
   // The plugin reads a period's replies at the next period: on a loaded machine a late wake-up of
   // this program or the daemon may push a few past it; the replies must still be there next time.
   if (on_time * 10 < static_cast<std::size_t>(periods) * 9) fail("fewer than 90% of the periods complete by the next read");
-  if (mean_err > 60.0) fail("QD does not follow D (mean error above 6 degrees)");
-  if (max_err > 200.0) fail("QD does not follow D (an error above 20 degrees)");
+  if (mean_err > 30.0) fail("QD does not follow D (mean error above 3 degrees)");
+  if (max_err > 150.0) fail("QD does not follow D (an error above 15 degrees)");
   if (!final_in || final_err > 20.0) fail("at rest a joint is more than 2 degrees from its last target");
   return ok ? 0 : 1;
 }
@@ -360,13 +377,16 @@ int run_bench(Port& port, const std::vector<Joint>& joints, int periods) {
   ReplyStream stream(joints);
   std::vector<int> values;
   std::vector<double> lengths;
+  std::size_t host_bytes = 0;
   const double start = now_s();
   double prev = start;
   for (int k = 0; k < periods; ++k) {
     port.write_all(kStateRequest);
     if (!wait_for(port, stream, static_cast<std::size_t>(k + 1) * stream.per_period(), 1.0))
       die("period " + std::to_string(k) + ": the 54th reply did not come within 1 s");
-    port.write_all(moves_line(joints, now_s() - start, &values));
+    const std::string moves = moves_line(joints, now_s() - start, &values);
+    port.write_all(moves);
+    host_bytes += std::strlen(kStateRequest) + moves.size();
     const double t = now_s();
     lengths.push_back(t - prev);
     prev = t;
@@ -374,10 +394,15 @@ int run_bench(Port& port, const std::vector<Joint>& joints, int periods) {
   const double elapsed = now_s() - start;
   std::sort(lengths.begin(), lengths.end());
   const auto q = [&](double f) { return lengths[static_cast<std::size_t>(f * static_cast<double>(lengths.size() - 1))] * 1e3; };
-  // The wire's own figure: request (13 bytes) + latency + 18 x (QD, QC, QS replies + latency) + the moves line.
+  // The wire model's own period: the moves line and the next request on the host line (10 bits a
+  // byte), then for each of the 18 slots the 150 us latency and its three replies.
+  const double byte_ms = 10.0 / 921600.0 * 1e3;
+  const double ideal_ms = (static_cast<double>(host_bytes + stream.reply_bytes()) * byte_ms) / periods +
+                          static_cast<double>(joints.size()) * 0.150;
   std::printf("lss_slots_loop --bench: %d periods in %.2f s: %.1f Hz; period p50 %.2f ms p90 %.2f ms p99 %.2f ms max %.2f ms; "
-              "%zu out of order or malformed\n",
-              periods, elapsed, periods / elapsed, q(0.5), q(0.9), q(0.99), lengths.back() * 1e3, stream.errors());
+              "the wire model's period %.2f ms (%.1f Hz), p50 / model %.3f; %zu out of order or malformed\n",
+              periods, elapsed, periods / elapsed, q(0.5), q(0.9), q(0.99), lengths.back() * 1e3, ideal_ms,
+              1e3 / ideal_ms, q(0.5) / ideal_ms, stream.errors());
   return stream.errors() == 0 ? 0 : 1;
 }
 
@@ -387,6 +412,7 @@ int main(int argc, char** argv) {
   std::string binary;
   int bench = 0, periods = 600;
   double rate = 60.0;
+  std::vector<std::string> extra;  // after `--`: more lss-emu options (--sniff FILE ...)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const auto next = [&]() -> std::string {
@@ -397,12 +423,15 @@ int main(int argc, char** argv) {
     else if (a == "--bench") bench = std::atoi(next().c_str());
     else if (a == "--periods") periods = std::atoi(next().c_str());
     else if (a == "--rate") rate = std::atof(next().c_str());
-    else die("unknown argument " + a + " (--lss-emu PATH [--bench N] [--periods N] [--rate HZ])");
+    else if (a == "--") {
+      extra.assign(argv + i + 1, argv + argc);
+      break;
+    } else die("unknown argument " + a + " (--lss-emu PATH [--bench N] [--periods N] [--rate HZ] [-- DAEMON ARGS])");
   }
   if (binary.empty()) die("--lss-emu PATH is required");
   if (periods <= 0 || rate <= 0.0 || bench < 0) die("--periods, --rate and --bench must be positive");
   const std::vector<Joint> joints = hexapod_joints();
-  Daemon daemon(binary, "11-13,21-23,31-33,41-43,51-53,61-63", 921600);
+  Daemon daemon(binary, "11-13,21-23,31-33,41-43,51-53,61-63", 921600, extra);
   Port port(daemon.pty(), B921600);
   wait_for_boot(port);
   activate(port, joints);
