@@ -15,7 +15,8 @@ set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
 # (--bench N, docs/benchmarks.md).
 add_executable(lss_slots_loop slots_loop.cpp)
 add_test(NAME e2e_broadcast_slots COMMAND lss_slots_loop --lss-emu $<TARGET_FILE:lss-emu>)
-set_tests_properties(e2e_broadcast_slots PROPERTIES LABELS e2e TIMEOUT 120)
+# Run alone: it keeps a 60 Hz loop against the daemon's real-time wire for 10 s.
+set_tests_properties(e2e_broadcast_slots PROPERTIES LABELS e2e TIMEOUT 120 RUN_SERIAL TRUE)
 
 # The control API's end-to-end tests (test_control_*.py, test_faults_*.py).
 include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
