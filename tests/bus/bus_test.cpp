@@ -655,3 +655,45 @@ TEST(Robustness, TimeGoingBackwardsIsClamped) {
   EXPECT_EQ(r.text(), "*5QID5\r");
   EXPECT_GE(r.out.front().at, kBooted + 10'000);
 }
+
+// Broadcast slots (emulator/bus/broadcast_slots.cpp): a host line of queries is
+// unbounded, the replies a servo holds for its slot are not.
+TEST(BroadcastSlots, HeldRepliesAreBoundedPerServoAndLine) {
+  Rig r({1, 2});
+  r.send("#254SLOTCOUNT2#1SLOT0#2SLOT1\r", kBooted);
+  std::string line = "#254QID";
+  for (int k = 1; k < 40; ++k) line += "0QID";
+  r.send(line + "\r", kBooted + 10'000);
+  r.bus->advance_to(kBooted + 200'000);
+  std::string want;
+  for (int k = 0; k < 32; ++k) want += "*1QID1\r";
+  for (int k = 0; k < 32; ++k) want += "*2QID2\r";
+  EXPECT_EQ(r.text(), want);
+  EXPECT_EQ(r.bus->counters().collisions, 0u);
+}
+
+// At 921600 with the ROS 2 plugin's 18 servos: the 54 answers to one request
+// line end about 8 ms after it, the slots back to back.
+TEST(BroadcastSlots, EighteenServosAt921600AnswerInAbout8ms) {
+  std::vector<std::uint8_t> ids;
+  for (int leg = 1; leg <= 6; ++leg)
+    for (int j = 1; j <= 3; ++j) ids.push_back(static_cast<std::uint8_t>(leg * 10 + j));
+  Rig r(ids);
+  r.cfg.baud = 921600;
+  r.make(r.memory, 0);
+  std::string slots = "#254SLOTCOUNT18";
+  for (std::size_t k = 0; k < ids.size(); ++k) slots += "#" + std::to_string(ids[k]) + "SLOT" + std::to_string(k);
+  r.send(slots + "\r", kBooted, 921600);
+  const TimeUs t = kBooted + 20'000;
+  r.send("#254QD0QC0QS\r", t, 921600);
+  r.bus->advance_to(t + 50'000);
+  std::string want;
+  for (auto id : ids)
+    for (const char* q : {"QD0", "QC60", "QS0"}) want += "*" + std::to_string(id) + q + "\r";
+  EXPECT_EQ(r.text(), want);
+  ASSERT_FALSE(r.out.empty());
+  // 13 request bytes, 18 x 150 us, the replies' bytes at 10.85 us each.
+  const double expect_us = (13.0 + static_cast<double>(want.size())) * 10.0 * 1e6 / 921600.0 + 18 * 150.0;
+  EXPECT_NEAR(static_cast<double>(r.out.back().at - t), expect_us, 3.0);
+  EXPECT_LT(r.out.back().at - t, 8'000);
+}
