@@ -72,7 +72,7 @@ std::string letters(std::string_view l) { return l.empty() ? "" : "`" + std::str
 std::string parameters_markdown() {
   std::string out;
   out += "\nServo parameters (EEPROM keys; the `eeprom` table of a config file and the control API's ";
-  out += "`session`/`eeprom` objects use them):\n\n";
+  out += "`session`/`eeprom` objects use them; rows marked session only have no EEPROM key):\n\n";
   out += "| key | range | out of range | factory | action | config | query | config also sets the session | units | summary |\n";
   out += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const ParamSpec& p : kParams) {
