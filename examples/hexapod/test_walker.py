@@ -80,6 +80,7 @@ def test_stands_and_walks_forward_reading_every_period(lss_emu_factory, tmp_path
     time.sleep(10.0)
     x1, y1, z1, _ = torso_pose(emu)
     forward = (x1 - x0) * math.cos(yaw0) + (y1 - y0) * math.sin(yaw0)
+    print("standing at %.3f m, walking at %.3f m, %.3f m forward in 10 s" % (z0, z1, forward))
     assert forward >= 0.10, "walked %.3f m forward in 10 s" % forward
     assert abs(z1 - STANDING_HEIGHT_M) <= 0.2 * STANDING_HEIGHT_M, "walking torso at %.3f m" % z1
     run.wait_for("phase stop")
@@ -108,6 +109,7 @@ def test_standing_femurs_carry_the_body(lss_emu_factory, tmp_path):
     on_floor = WalkerRun(standing, tmp_path, "--walk-s", "0").finish()
     held = start_hexapod(lss_emu_factory, mjcf=held_in_the_air(tmp_path))
     in_air = WalkerRun(held, tmp_path, "--walk-s", "0").finish()
+    print("femur QC standing %.1f mA, in the air %.1f mA" % (on_floor["stand_femur_ma"], in_air["stand_femur_ma"]))
     assert on_floor["incomplete_periods"] == 0 and in_air["incomplete_periods"] == 0
     # QC is the supply current: 70 mA idle plus duty x motor current, so a holding torque shows
     # as a few mA (on the floor ~0.1 N m: ~12 mA above idle; in the air ~0.05 N m: ~4 mA).

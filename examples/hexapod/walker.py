@@ -31,7 +31,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_MJCF = os.path.join(HERE, "..", "..", "models", "hexapod.xml")
 LEGS = range(1, 7)
 TRIPOD_A = (1, 3, 5)
-READ_TIMEOUT_S = 0.25  # a state read missing a reply after this long is incomplete
+READ_TIMEOUT_S = 1.0  # a state read missing a reply after this long is incomplete (not just late)
 ACTIVATE_TIMEOUT_S = 10.0  # how long the servos may take to answer at the start (boot silence)  # front left, rear left, middle right; 2, 4, 6 move half a cycle later
 
 
