@@ -225,7 +225,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   const bus::BusCounters& c = b.counters();
-  LSS_FUZZ_CHECK(c.bytes_in + c.host_bytes_overflowed == run.host_bytes);
+  LSS_FUZZ_CHECK(c.bytes_in == run.host_bytes);  // the host line drops nothing
   LSS_FUZZ_CHECK(c.bytes_out == out.size());
   LSS_FUZZ_CHECK(c.frames_in <= c.bytes_in);
   LSS_FUZZ_CHECK(c.garbage_bytes <= c.bytes_in);

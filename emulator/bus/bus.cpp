@@ -99,6 +99,7 @@ TimeUs Bus::next_output_us() const { return impl_->next_output_us(); }
 TimeUs Bus::output_run_end_us(TimeUs from_us, TimeUs within_us) const {
   return impl_->output_run_end_us(from_us, within_us);
 }
+std::size_t Bus::host_bytes_in_flight() const { return impl_->host_rx.size(); }
 bool Bus::wire_idle() const { return impl_->host_rx.empty() && impl_->line.empty(); }
 void Bus::set_output_sink(OutputSink sink) { impl_->sink = std::move(sink); }
 const BusConfig& Bus::config() const { return impl_->config; }

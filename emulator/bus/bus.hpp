@@ -42,7 +42,6 @@ struct BusCounters {
   std::uint64_t replies_delayed = 0;
   std::uint64_t replies_truncated = 0;
   std::uint64_t noise_bytes = 0;
-  std::uint64_t host_bytes_overflowed = 0;
   std::uint64_t frames_unheard = 0;
   std::uint64_t physics_ticks = 0;
 };
@@ -67,8 +66,6 @@ inline constexpr BusCounterRow kBusCounters[] = {
     {"replies_delayed", &BusCounters::replies_delayed, "Replies delayed by faults."},
     {"replies_truncated", &BusCounters::replies_truncated, "Replies truncated by faults."},
     {"noise_bytes", &BusCounters::noise_bytes, "Random bytes put on the line by noise faults."},
-    {"host_bytes_overflowed", &BusCounters::host_bytes_overflowed,
-     "Host bytes dropped because too many were in flight."},
     {"frames_unheard", &BusCounters::frames_unheard, "Frames a servo missed (other baud, silent fault)."},
     {"physics_ticks", &BusCounters::physics_ticks, "Physics periods run (servo control laws and a plant step)."},
 };
@@ -86,10 +83,6 @@ bool is_supported_baud(std::uint32_t baud);
 
 /// The seed used when none is given (--seed): every random choice repeats run to run.
 inline constexpr std::uint64_t kDefaultSeed = 1;
-
-/// Host bytes at most in flight on the host→servo line; more are dropped and
-/// counted (a real adapter's buffer is finite too).
-inline constexpr std::size_t kMaxHostBacklog = 65536;
 
 /// Fast timing divides every wire duration by this factor: the byte times on
 /// both lines, the firmware's reply latency and the QID<n> delay. At 115200 a
@@ -258,6 +251,10 @@ class Bus {
   /// already on the line finishes (from_us when none does): where a driver
   /// that may hand bytes over up to within_us late wakes to take them all.
   TimeUs output_run_end_us(TimeUs from_us, TimeUs within_us) const;
+
+  /// Host bytes written and not yet arrived at the servos: what an endpoint
+  /// holds back by (io::HostLineGate). The bus itself never drops one.
+  std::size_t host_bytes_in_flight() const;
 
   /// No host byte is in flight and no reply (or noise byte) is queued or being sent.
   bool wire_idle() const;

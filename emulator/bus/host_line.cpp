@@ -10,11 +10,17 @@ namespace lss::bus {
 using namespace detail;
 
 void Bus::Impl::host_write(std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+  // Every byte queues behind those in flight, however many: the endpoints stop
+  // reading past a bound (io::HostLineGate), so the host's write() blocks as on
+  // a UART instead of bytes being lost here.
+  if (baud == 0) {
+    // A tty at 0 baud (B0: hang up) sends no character: garbage to every parser.
+    counters.bytes_in += bytes.size();
+    counters.garbage_bytes += bytes.size();
+    for (auto& [b, parser] : parsers) parser.reset();
+    return;
+  }
   for (std::uint8_t b : bytes) {
-    if (baud == 0 || host_rx.size() >= kMaxHostBacklog) {
-      ++counters.host_bytes_overflowed;
-      continue;
-    }
     const Ticks start = std::max(now, host_line_free);
     const Ticks at = start + wire_ticks(1, baud);
     host_line_free = at;

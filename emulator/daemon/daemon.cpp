@@ -26,6 +26,7 @@
 #include "emulator/daemon/event_log.hpp"
 #include "emulator/daemon/logging.hpp"
 #include "emulator/daemon/write_behind_store.hpp"
+#include "emulator/io/host_gate.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/rfc2217.hpp"
 #include "emulator/io/tcp.hpp"
@@ -74,6 +75,8 @@ struct BusRuntime {
   std::unique_ptr<InitialValuesStore> store;
   std::unique_ptr<bus::Bus> bus;
   std::unique_ptr<BusDriver> driver;
+  /// Host-line back-pressure of the endpoints below (declared first: it outlives them).
+  io::HostLineGate gate;
   std::unique_ptr<io::PtyEndpoint> pty;
   std::unique_ptr<io::TcpEndpoint> tcp;
   std::unique_ptr<io::Rfc2217Endpoint> rfc2217;
@@ -86,6 +89,13 @@ struct BusRuntime {
   TimeUs baud_checked_us = -kBaudCheckEveryUs;                     // and when (bus time)
   observe::RecordedBus recorded;  ///< --record: the EEPROMs (and MJCF) the bus started from
 };
+
+/// Bytes an endpoint of the bus read: onto the host line, then the gate learns
+/// how full the line is (past its bound the endpoints stop reading).
+void host_input(BusRuntime& rt, std::span<const std::uint8_t> bytes, std::uint32_t baud) {
+  rt.driver->host_input(bytes, baud);
+  rt.gate.update(rt.bus->host_bytes_in_flight());
+}
 
 /// Now, as ISO-8601 UTC to the second.
 std::string wall_now_iso() {
@@ -218,7 +228,10 @@ class Daemon final : public App {
 
     rt.driver = std::make_unique<BusDriver>(io_, *rt.bus, start_, subsystem_logger("physics"));
     BusRuntime* raw = &rt;
-    rt.driver->set_after_advance([raw](TimeUs) { raw->event_log->flush(); });
+    rt.driver->set_after_advance([raw](TimeUs) {
+      raw->event_log->flush();
+      raw->gate.update(raw->bus->host_bytes_in_flight());  // the line drained: parked endpoints resume
+    });
     attach_observers(rt);
   }
 
@@ -231,11 +244,12 @@ class Daemon final : public App {
           io_, bo.pty, bo.baud, subsystem_logger("pty"),
           [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
             check_baud(*raw, baud);
-            raw->driver->host_input(bytes, baud);
+            host_input(*raw, bytes, baud);
           });
     } catch (const std::exception& e) {
       throw StartupError(e.what());
     }
+    rt.pty->set_gate(&rt.gate);
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
     subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt.pty->slave_path(), bo.baud);
   }
@@ -249,11 +263,12 @@ class Daemon final : public App {
     try {
       rt.tcp = std::make_unique<io::TcpEndpoint>(io_, ep, subsystem_logger("tcp"),
                                                  [raw](std::span<const std::uint8_t> bytes) {
-                                                   raw->driver->host_input(bytes, raw->options.baud);
+                                                   host_input(*raw, bytes, raw->options.baud);
                                                  });
     } catch (const std::exception& e) {
       throw StartupError(e.what());
     }
+    rt.tcp->set_gate(&rt.gate);
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->tcp->send(b); });
     subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name, rt.tcp->local_address(),
                                   bo.baud);
@@ -310,11 +325,12 @@ class Daemon final : public App {
           io_, ep, rt.options.baud, subsystem_logger("rfc2217"),
           [this, raw](std::span<const std::uint8_t> bytes, std::uint32_t baud) {
             check_baud(*raw, baud);
-            raw->driver->host_input(bytes, baud);
+            host_input(*raw, bytes, baud);
           });
     } catch (const std::exception& e) {
       throw StartupError(e.what());
     }
+    rt.rfc2217->set_gate(&rt.gate);
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->rfc2217->send(b); });
     subsystem_logger("rfc2217")->info("bus {}: {} (Telnet COM-PORT-OPTION; the client's baud applies)",
                                       rt.options.name, rt.rfc2217->url());

@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "emulator/io/host_gate.hpp"
 #include "emulator/io/pty_baud.hpp"
 
 namespace lss::io {
@@ -113,26 +114,40 @@ std::uint32_t PtyEndpoint::host_baud() const {
 void PtyEndpoint::read_some() {
   master_.async_wait(asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
     if (ec || closed_) return;
-    for (;;) {
-      ssize_t n = ::read(master_fd_, read_buf_.data(), read_buf_.size());
-      if (n > 0) {
-        on_input_(std::span<const std::uint8_t>(read_buf_.data(), static_cast<std::size_t>(n)), host_baud());
-        if (closed_) return;
-        // A short read took all the tty held: bytes after it wake the reactor again (it waits
-        // edge-triggered and runs on this thread, so the wait below is queued before it next
-        // looks), and a read to see EAGAIN would be one more system call per query.
-        if (static_cast<std::size_t>(n) < read_buf_.size()) break;
-        continue;
-      }
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
-        // EIO cannot happen while we hold the slave open; anything else is worth a line.
-        log_->warn("pty {}: read error: {}", link_path_, std::strerror(errno));
-      }
-      break;
-    }
-    read_some();
+    read_now();
   });
+}
+
+void PtyEndpoint::read_now(bool granted) {
+  for (;; granted = false) {
+    // The host line is full: leave the rest in the tty (the host's write() blocks
+    // once it is full too) and read again when the line has drained.
+    if (gate_ && !granted && !gate_->admit([this, alive = std::weak_ptr<int>(alive_)] {
+          if (alive.expired() || closed_) return;
+          // The tty's readiness was seen (edge-triggered) before we parked: read, do not wait.
+          asio::post(master_.get_executor(), [this, alive] {
+            if (!alive.expired() && !closed_) read_now(true);
+          });
+        }))
+      return;
+    ssize_t n = ::read(master_fd_, read_buf_.data(), read_buf_.size());
+    if (n > 0) {
+      on_input_(std::span<const std::uint8_t>(read_buf_.data(), static_cast<std::size_t>(n)), host_baud());
+      if (closed_) return;
+      // A short read took all the tty held: bytes after it wake the reactor again (it waits
+      // edge-triggered and runs on this thread, so the wait below is queued before it next
+      // looks), and a read to see EAGAIN would be one more system call per query.
+      if (static_cast<std::size_t>(n) < read_buf_.size()) break;
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+      // EIO cannot happen while we hold the slave open; anything else is worth a line.
+      log_->warn("pty {}: read error: {}", link_path_, std::strerror(errno));
+    }
+    break;
+  }
+  read_some();
 }
 
 void PtyEndpoint::handle_client_events(const char* buf, std::size_t n) {

@@ -17,6 +17,8 @@
 
 namespace lss::io {
 
+class HostLineGate;
+
 /// Bytes a host wrote, with the baud its tty is set to at that moment.
 using PtyInputFn = std::function<void(std::span<const std::uint8_t> bytes, std::uint32_t host_baud)>;
 
@@ -32,6 +34,9 @@ class PtyEndpoint {
   PtyEndpoint(const PtyEndpoint&) = delete;
   PtyEndpoint& operator=(const PtyEndpoint&) = delete;
 
+  /// Reads only while `gate` admits (host-line back-pressure); nullptr: always.
+  /// The gate must outlive the endpoint. Set before start().
+  void set_gate(HostLineGate* gate) { gate_ = gate; }
   /// Starts reading host bytes (and watching clients come and go).
   void start();
   /// Writes to the host without blocking. Bytes are dropped when no client has
@@ -53,6 +58,10 @@ class PtyEndpoint {
 
  private:
   void read_some();
+  /// Reads what the tty holds while the gate admits (the first read without
+  /// asking when the gate granted it); then waits for more (read_some) or
+  /// parks until the gate resumes it.
+  void read_now(bool granted = false);
   void watch_clients();
   void drain_client_events();
   void handle_client_events(const char* buf, std::size_t n);
@@ -62,6 +71,8 @@ class PtyEndpoint {
   std::uint32_t initial_baud_;
   std::shared_ptr<spdlog::logger> log_;
   PtyInputFn on_input_;
+  HostLineGate* gate_ = nullptr;
+  std::shared_ptr<int> alive_ = std::make_shared<int>(0);  // a parked resume outliving us does nothing
   int master_fd_ = -1;
   int slave_fd_ = -1;  // our own, so a client's close never turns into EIO on the master
   asio::posix::stream_descriptor master_;

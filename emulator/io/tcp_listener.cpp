@@ -7,6 +7,8 @@
 #include <array>
 #include <stdexcept>
 
+#include "emulator/io/host_gate.hpp"
+
 namespace lss::io {
 
 using asio::ip::tcp;
@@ -33,6 +35,10 @@ class TcpListener::Session : public std::enable_shared_from_this<Session>, publi
   }
 
   static constexpr int kSendBufferBytes = 64 * 1024;
+  /// The receive buffer (set on the acceptor, so every client's window starts
+  /// bounded): while the host line holds a client back, the kernel holds no
+  /// more of its bytes than this, and its send() blocks about when a UART's would.
+  static constexpr int kReceiveBufferBytes = 16 * 1024;
 
   std::string peer() const override { return host_port(peer_); }
   bool open() const override { return !closed_; }
@@ -76,7 +82,13 @@ class TcpListener::Session : public std::enable_shared_from_this<Session>, publi
     owner_.remove(shared_from_this());
   }
 
-  void read() {
+  void read(bool granted = false) {
+    // The host line is full: stop reading (the kernel's buffers fill, then the
+    // client's send() blocks) until it has drained; parked clients take turns.
+    if (owner_.gate_ && !granted && !owner_.gate_->admit([self = shared_from_this()] {
+          if (!self->closed_) self->read(true);
+        }))
+      return;
     socket_.async_read_some(asio::buffer(buf_), [self = shared_from_this()](const boost::system::error_code& ec,
                                                                             std::size_t n) {
       if (self->closed_) return;
@@ -136,6 +148,7 @@ TcpListener::TcpListener(asio::io_context& io, const tcp::endpoint& listen, std:
   boost::system::error_code ec;
   acceptor_.open(listen.protocol(), ec);
   if (!ec) acceptor_.set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) acceptor_.set_option(asio::socket_base::receive_buffer_size(Session::kReceiveBufferBytes), ec);
   if (!ec) acceptor_.bind(listen, ec);
   if (!ec) acceptor_.listen(asio::socket_base::max_listen_connections, ec);
   if (ec) throw std::runtime_error(option + " " + host_port(listen) + ": cannot listen: " + ec.message());

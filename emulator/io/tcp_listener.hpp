@@ -19,6 +19,8 @@
 
 namespace lss::io {
 
+class HostLineGate;
+
 /// One client's connection as its filter sees it.
 class ClientLink {
  public:
@@ -67,6 +69,9 @@ class TcpListener {
   TcpListener(const TcpListener&) = delete;
   TcpListener& operator=(const TcpListener&) = delete;
 
+  /// Clients' sockets are read only while `gate` admits (host-line
+  /// back-pressure); nullptr: always. The gate must outlive the listener. Set before start().
+  void set_gate(HostLineGate* gate) { gate_ = gate; }
   /// Starts accepting clients.
   void start();
   /// Queues bus bytes to every client (in its filter's wire form); a client whose
@@ -97,6 +102,7 @@ class TcpListener {
   std::string label_;
   ClientFilterFactory make_filter_;
   std::size_t max_queue_bytes_;
+  HostLineGate* gate_ = nullptr;
   std::set<std::shared_ptr<Session>> sessions_;
   bool closed_ = false;
 };

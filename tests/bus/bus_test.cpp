@@ -277,11 +277,33 @@ TEST(Wire, BaudChangeMidFrameLosesThatFrame) {
   EXPECT_EQ(r.text(), "") << "the 115200 parser lost sync when 9600 bytes crossed it";
 }
 
-TEST(Wire, HostBacklogIsBounded) {
+TEST(Wire, TheHostLineDropsNothingItIsGiven) {
+  // 1 MiB written at once (far past what an endpoint lets in flight): every
+  // byte arrives at its wire time, and a query behind them is answered once
+  // they have all crossed.
   Rig r({5});
-  std::string big(bus::kMaxHostBacklog + 10, 'x');
-  r.send(big, kBooted);
-  EXPECT_EQ(r.bus->counters().host_bytes_overflowed, 10u);
+  std::string big(1 << 20, 'x');
+  r.send(big + "#5QID\r", kBooted);
+  EXPECT_EQ(r.bus->host_bytes_in_flight(), big.size() + 6);
+  const TimeUs wire_end = kBooted + static_cast<TimeUs>((big.size() + 6) * 10'000'000ull / 115200);
+  r.bus->advance_to(wire_end - 100);
+  EXPECT_GT(r.bus->host_bytes_in_flight(), 0u);
+  EXPECT_EQ(r.text(), "");
+  r.bus->advance_to(wire_end + 10'000);
+  EXPECT_EQ(r.bus->host_bytes_in_flight(), 0u);
+  EXPECT_EQ(r.bus->counters().bytes_in, big.size() + 6);
+  EXPECT_EQ(r.text(), "*5QID5\r");
+}
+
+TEST(Wire, BytesAtZeroBaudNeverReachTheLine) {
+  Rig r({5});
+  r.send("#5Q", kBooted, 0);  // B0: a hung-up line carries no character
+  r.send("ID\r", kBooted + 1000);
+  EXPECT_EQ(r.bus->host_bytes_in_flight(), 3u);
+  r.bus->advance_to(kBooted + 20'000);
+  EXPECT_EQ(r.text(), "");
+  EXPECT_EQ(r.bus->counters().bytes_in, 6u);
+  EXPECT_GE(r.bus->counters().garbage_bytes, 3u);
 }
 
 TEST(Scheduler, ServoTimersRunInOrderWhicheverServoChangesItsTimer) {

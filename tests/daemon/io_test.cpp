@@ -9,7 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <filesystem>
+#include <functional>
+#include <tuple>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -17,6 +21,7 @@
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "emulator/io/host_gate.hpp"
 #include "emulator/io/host_port.hpp"
 #include "emulator/io/pty.hpp"
 #include "emulator/io/pty_baud.hpp"
@@ -242,6 +247,114 @@ TEST(Pty, NobodyReadingNeverBlocks) {
   ::close(client);
 }
 
+// --- host-line back-pressure (shared/DESIGN.md "The host line") ---
+
+TEST(HostLineGate, HoldsAtTheBoundAndResumesTheParkedInTurnAtHalf) {
+  HostLineGate gate(100);
+  std::vector<int> resumed;
+  EXPECT_TRUE(gate.admit([&] { resumed.push_back(0); }));
+  gate.update(99);
+  EXPECT_FALSE(gate.held());
+  EXPECT_TRUE(gate.admit([&] { resumed.push_back(0); }));
+  gate.update(100);
+  EXPECT_TRUE(gate.held());
+  EXPECT_EQ(gate.holds(), 1u);
+  EXPECT_FALSE(gate.admit([&] { resumed.push_back(1); }));
+  EXPECT_FALSE(gate.admit([&] { resumed.push_back(2); }));
+  EXPECT_FALSE(gate.admit([&] { resumed.push_back(3); }));
+  EXPECT_EQ(gate.parked(), 3u);
+  gate.update(51);  // draining, not yet at half: still held
+  EXPECT_TRUE(gate.held());
+  EXPECT_TRUE(resumed.empty());
+  gate.update(50);
+  EXPECT_FALSE(gate.held());
+  EXPECT_EQ(resumed, (std::vector<int>{1, 2, 3})) << "first parked, first resumed";
+  EXPECT_EQ(gate.parked(), 0u);
+  gate.update(0);
+  EXPECT_EQ(resumed.size(), 3u) << "a resume runs once";
+  gate.update(150);
+  EXPECT_EQ(gate.holds(), 2u);
+}
+
+TEST(HostLineGate, ParkedEndpointsReadInTurnsOneGrantedReadEach) {
+  // Two endpoints each with more to read than the bound, every read as large
+  // as the bound (as a 4 KiB read against the 4 KiB default): after the first
+  // hold they alternate, one read each per drain of the line.
+  HostLineGate gate(100);
+  std::size_t in_flight = 0;
+  std::string order;
+  std::function<void(char, bool)> read_loop = [&](char who, bool granted) {
+    while (order.size() < 12 && (granted || gate.admit([&, who] { read_loop(who, true); }))) {
+      granted = false;
+      order += who;
+      in_flight += 100;
+      gate.update(in_flight);
+    }
+  };
+  read_loop('a', false);
+  read_loop('b', false);
+  for (int round = 0; round < 20 && order.size() < 12; ++round) {
+    in_flight = 0;
+    gate.update(in_flight);
+  }
+  EXPECT_EQ(order, "aababababab" "a") << order;
+}
+
+// A host writing far more than the line holds: the endpoint stops reading once
+// the gate holds (the host's write() then fails with EAGAIN: the kernel is
+// full), reads again when the line drains, and every byte arrives in order.
+TEST(Pty, StopsReadingWhileTheHostLineIsFullAndLosesNothing) {
+  TempDir dir;
+  asio::io_context io;
+  HostLineGate gate(4096);
+  std::string got;
+  std::size_t in_flight = 0;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [&](std::span<const std::uint8_t> b, std::uint32_t) {
+    got.append(b.begin(), b.end());
+    in_flight += b.size();
+    gate.update(in_flight);
+  });
+  pty.set_gate(&gate);
+  pty.start();
+  int client = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(client, 0);
+  std::string want(1 << 20, 0);
+  for (std::size_t i = 0; i < want.size(); ++i) want[i] = static_cast<char>('a' + (i * 7 + i / 4096) % 26);
+  std::size_t sent = 0;
+  int full = 0;  // times the kernel refused more (the host's write() would block)
+  for (int spins = 0; spins < 100000 && got.size() < want.size(); ++spins) {
+    if (sent < want.size()) {
+      const ssize_t n = ::write(client, want.data() + sent, std::min<std::size_t>(want.size() - sent, 65536));
+      if (n > 0) sent += static_cast<std::size_t>(n);
+    }
+    io.poll();
+    if (gate.held()) {
+      EXPECT_LT(in_flight, 4096u + 4096u) << "read past the bound by more than one read";
+      const std::size_t before = got.size();
+      // Held: the host keeps writing until the kernel is full; nothing is read.
+      while (sent < want.size()) {
+        const ssize_t n = ::write(client, want.data() + sent, std::min<std::size_t>(want.size() - sent, 65536));
+        if (n <= 0) {
+          if (errno == EAGAIN) ++full;
+          break;
+        }
+        sent += static_cast<std::size_t>(n);
+        io.poll();
+      }
+      io.poll();
+      EXPECT_EQ(got.size(), before) << "read while the line was full";
+      in_flight = 0;  // the line drained
+      gate.update(in_flight);
+    }
+    if (!readable(client, 0) && sent == want.size()) io.run_one_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_GT(gate.holds(), 100u);
+  EXPECT_GT(full, 0) << "the kernel never filled: the endpoint read ahead of the line";
+  ASSERT_EQ(got.size(), want.size());
+  EXPECT_TRUE(got == want) << "bytes lost or out of order";
+  ::close(client);
+}
+
 int connect_to(const asio::ip::tcp::endpoint& ep, int rcvbuf = 0) {
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   if (rcvbuf) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
@@ -297,6 +410,71 @@ TEST(Tcp, EveryClientSeesEveryReplyAndASlowOneIsDropped) {
   tcp.send(chunk);
   io.poll();
   EXPECT_TRUE(readable(a, 1000));
+  ::close(a);
+  ::close(b);
+}
+
+// Two TCP clients each writing more than the line holds: while the gate holds
+// neither is read; they are read in turns (neither waits for the other to
+// finish), and each one's bytes arrive whole and in order.
+TEST(Tcp, ClientsAreReadInTurnsWhileTheHostLineIsFullAndKeepTheirOrder) {
+  asio::io_context io;
+  HostLineGate gate(4096);
+  std::string heard;
+  std::size_t in_flight = 0;
+  TcpEndpoint tcp(io, {asio::ip::make_address("127.0.0.1"), 0}, quiet(), [&](std::span<const std::uint8_t> b) {
+    heard.append(b.begin(), b.end());
+    in_flight += b.size();
+    gate.update(in_flight);
+  });
+  tcp.set_gate(&gate);
+  tcp.start();
+  int a = connect_to(tcp.local_endpoint());
+  int b = connect_to(tcp.local_endpoint());
+  ASSERT_GE(a, 0);
+  ASSERT_GE(b, 0);
+  for (int i = 0; i < 200 && tcp.client_count() < 2; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(tcp.client_count(), 2u);
+  ::fcntl(a, F_SETFL, O_NONBLOCK);
+  ::fcntl(b, F_SETFL, O_NONBLOCK);
+  const std::size_t each = 256 * 1024;
+  // Each byte names its client (A-M or n-z) and, through the pattern, its place.
+  std::string wa(each, 0), wb(each, 0);
+  for (std::size_t i = 0; i < each; ++i) {
+    wa[i] = static_cast<char>('A' + (i + i / 997) % 13);
+    wb[i] = static_cast<char>('n' + (i + i / 997) % 13);
+  }
+  std::size_t sa = 0, sb = 0;
+  for (int spins = 0; spins < 200000 && heard.size() < 2 * each; ++spins) {
+    for (auto [fd, w, sent] : {std::tuple{a, &wa, &sa}, std::tuple{b, &wb, &sb}}) {
+      if (*sent >= w->size()) continue;
+      const ssize_t n = ::write(fd, w->data() + *sent, w->size() - *sent);
+      if (n > 0) *sent += static_cast<std::size_t>(n);
+    }
+    const std::size_t before = heard.size();
+    io.poll();
+    if (gate.held()) {
+      const std::size_t at = heard.size();
+      io.poll();
+      EXPECT_EQ(heard.size(), at) << "read while the line was full";
+      in_flight = 0;
+      gate.update(in_flight);
+    } else if (heard.size() == before) {
+      io.run_one_for(std::chrono::milliseconds(1));
+    }
+  }
+  ASSERT_EQ(heard.size(), 2 * each);
+  std::string from_a, from_b;
+  std::size_t a_done_at = 0, b_done_at = 0;
+  for (std::size_t i = 0; i < heard.size(); ++i) {
+    const bool is_a = heard[i] < 'a';
+    (is_a ? from_a : from_b) += heard[i];
+    (is_a ? a_done_at : b_done_at) = i;
+  }
+  EXPECT_TRUE(from_a == wa) << "client a's bytes lost or reordered";
+  EXPECT_TRUE(from_b == wb) << "client b's bytes lost or reordered";
+  // Taking turns: neither finished before the other was three quarters through.
+  EXPECT_GT(std::min(a_done_at, b_done_at), heard.size() * 3 / 4) << "a " << a_done_at << ", b " << b_done_at;
   ::close(a);
   ::close(b);
 }

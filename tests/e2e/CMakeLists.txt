@@ -3,9 +3,21 @@
 # script imports the one harness, lss_harness.py, from this folder (PYTHONPATH).
 set(LSS_E2E_PYTHON /usr/bin/python3)
 set(LSS_E2E_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
-foreach(t ready boot move timing clients options lifecycle pty_churn crash_safety floods replay chained_read observe write_mjcf)
+foreach(t ready boot move timing clients options lifecycle pty_churn crash_safety replay chained_read observe write_mjcf)
   add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
   set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
+endforeach()
+# test_floods.py: one CTest entry per flood of the host line (each waits ~12 s of wire, so -j2 overlaps them).
+foreach(entry "floods:Floods ControlPort" "flood_pty:HostLine.test_pty_flood_takes_its_wire_time_and_loses_nothing"
+        "flood_tcp:HostLine.test_tcp_flood_takes_its_wire_time_and_loses_nothing"
+        "flood_rfc2217:HostLine.test_rfc2217_flood_takes_its_wire_time_and_loses_nothing"
+        "flood_fast:HostLine.test_ten_mebibytes_under_fast_timing_then_the_query_answered")
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 cases)
+  separate_arguments(cases)
+  add_test(NAME e2e_${name} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_floods.py -v ${cases})
+  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
 endforeach()
 # Timing tests measure wall-clock latencies: keep them off a machine busy with the other tests.
 set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)

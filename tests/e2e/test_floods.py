@@ -1,17 +1,26 @@
-"""Floods and storms (issue 14): random bytes by the megabyte over the pty and
-TCP, then a query answered at once with bounded RSS growth; a garbage flood
+"""Floods and storms (issues 14, 24): random bytes by the megabyte over the pty and
+TCP, then a query answered at once with bounded RSS growth; a host writing
+faster than the wire is held back, never loses a byte (HostLine: 1 MiB at
+921600 under real timing over the pty, TCP and RFC 2217, its write taking what
+the wire takes and a query right after it answered right after it, the control
+API and other clients served meanwhile; 10 MiB under fast timing); a garbage flood
 under real timing answered once its wire time has passed; pty reopen and TCP
 connect/close storms (some reset, some mid-reply) with the fd count back to
 where it started; the control port under half-open (slowloris) connections
 still serving, and oversized or garbage requests refused with 413/431/400."""
 
 import http.client
+import json
 import os
 import random
 import socket
 import struct
+import threading
 import time
 import unittest
+import urllib.request
+
+import serial
 
 from lss_harness import Daemon, query, read_reply, wait_answering
 
@@ -135,6 +144,128 @@ class Floods(unittest.TestCase):
             with d.open_pty() as p:
                 self.assertEqual(query(p, "#0QID"), "*0QID0")
 
+
+FLOOD = 1 << 20
+BAUD = 921600
+
+
+def wait_reply(port, want, timeout):
+    """Reads replies until `want` (bytes) comes; returns the seconds it took or None."""
+    t0 = time.monotonic()
+    got = b""
+    while time.monotonic() - t0 < timeout:
+        r = read_reply(port, timeout=timeout - (time.monotonic() - t0))
+        if not r:
+            break
+        got += r
+        if want in got:
+            return time.monotonic() - t0
+    return None
+
+
+def get_json(d, path):
+    with urllib.request.urlopen(d.ready["control"] + path, timeout=5) as r:
+        return json.loads(r.read())
+
+
+class HostLine(unittest.TestCase):
+    """shared/DESIGN.md "The host line": the host's write() blocks as on a UART."""
+
+    def flood(self, open_port, write, extra=()):
+        with Daemon("--baud", str(BAUD), "--physics", "kinematic", "--control", "127.0.0.1:0", *extra,
+                    boot_delay=0) as d:
+            port = open_port(d)
+            self.assertEqual(query(port, "#0QID", timeout=1.0), "*0QID0")
+            base = get_json(d, "/v1/bus")["counters"]["bytes_in"]
+            flood = (b"xyz \r\n0123456789ABCDEF" * (FLOOD // 22 + 1))[:FLOOD]  # no '#': no frame
+            wire_s = (FLOOD + 6) * 10 / BAUD
+            times = {}
+            if isinstance(port, socket.socket):
+                port.settimeout(wire_s + 5)
+
+            def host():
+                t0 = time.monotonic()
+                write(port, flood)
+                times["written"] = time.monotonic() - t0
+                write(port, b"#0QID\r")
+                left = wait_reply(port, b"*0QID0\r", wire_s + 5)
+                times["answered"] = None if left is None else time.monotonic() - t0
+
+            th = threading.Thread(target=host)
+            th.start()
+            # Meanwhile the control API answers at once, and another client's query
+            # takes its turn on the line: answered long before the flood has left.
+            time.sleep(1.0)
+            other = d.connect_tcp(timeout=wire_s + 5)
+            t_other = time.monotonic()
+            other.sendall(b"#1QID\r")
+            other_s = wait_reply(other, b"*1QID1\r", wire_s + 5)
+            slowest = 0.0
+            while th.is_alive():
+                t = time.monotonic()
+                self.assertEqual(get_json(d, "/v1/health")["status"], "ok")
+                slowest = max(slowest, time.monotonic() - t)
+                th.join(0.2)
+            other.close()
+            counters = get_json(d, "/v1/bus")["counters"]
+            print("%s: 1 MiB at %d: wire %.2f s, write() took %.2f s, query answered after %s s; another "
+                  "client answered after %s s; control API slowest %.0f ms" % (
+                      self.id().rsplit(".", 1)[1], BAUD, wire_s, times["written"], times["answered"],
+                      other_s and round(other_s, 3), slowest * 1000))
+            self.assertIsNotNone(times["answered"], "the query after the flood was never answered")
+            self.assertNotIn("host_bytes_overflowed", counters)
+            self.assertEqual(counters["bytes_in"] - base, FLOOD + 6 + 6, "host bytes lost")
+            self.assertGreater(times["written"], wire_s * 0.9, "the write did not wait for the wire")
+            self.assertLess(times["written"], wire_s * 1.1)
+            self.assertGreater(times["answered"], wire_s * 0.98)
+            self.assertLess(times["answered"], wire_s * 1.1, "the query waited beyond the flood's wire time")
+            self.assertLess(slowest, 1.0, "the control API stalled behind a held-back host")
+            self.assertIsNotNone(other_s, "another client's query was never answered")
+            self.assertLess(other_s, 2.0, "another client waited for the whole flood")
+            self.assertTrue(d.alive())
+
+    def test_pty_flood_takes_its_wire_time_and_loses_nothing(self):
+        def open_pty(d):
+            return serial.Serial(d.pty_path, BAUD, timeout=1.0)
+        self.flood(open_pty, lambda p, b: p.write(b))
+
+    def test_tcp_flood_takes_its_wire_time_and_loses_nothing(self):
+        def open_tcp(d):
+            s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 16384)  # a small send buffer, as an adapter's FIFO
+            s.connect(d.tcp_address())
+            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            return s
+        self.flood(open_tcp, lambda s, b: s.sendall(b))
+
+    def test_rfc2217_flood_takes_its_wire_time_and_loses_nothing(self):
+        def open_rfc(d):
+            p = serial.serial_for_url(d.ready["rfc2217"], baudrate=BAUD, timeout=1.0)
+            p._socket.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 16384)  # as the TCP host's
+            p._socket.settimeout(60)  # pyserial's 5 s: its write() blocks for the whole flood, as on a UART
+            return p
+        self.flood(open_rfc, lambda p, b: p.write(b), extra=("--rfc2217", "127.0.0.1:0"))
+
+    def test_ten_mebibytes_under_fast_timing_then_the_query_answered(self):
+        # At 57600 the fast wire takes 5.8 MB/s: a host writing through a pty outruns it.
+        with Daemon(*FAST, "--baud", "57600", boot_delay=0) as d, d.open_pty(57600, timeout=1.0) as p:
+            wait_answering(p, 0)
+            rss0 = rss_kb(d.proc.pid)
+            chunk = (b"xyz \r\n0123456789" * 4096)[:65536]  # no '#': no frame
+            wire_s = (160 * len(chunk) + 6) * 10 / 57600 / 1000
+            t0 = time.monotonic()
+            for _ in range(160):  # 10 MiB
+                p.write(chunk)
+            p.write(b"#0QID\r")
+            reply = read_reply(p, timeout=10.0)
+            took = time.monotonic() - t0
+            growth = rss_kb(d.proc.pid) - rss0
+            print("10 MiB under fast timing at 57600: wire %.2f s, answered after %.2f s, RSS growth %d KiB" % (
+                wire_s, took, growth))
+            self.assertEqual(reply, b"*0QID0\r", "the query after 10 MiB was lost")
+            self.assertGreater(took, wire_s * 0.95)
+            self.assertLess(growth, 16 * 1024)
+            self.assertTrue(d.alive())
 
 class ControlPort(unittest.TestCase):
     def request(self, d, method, path, body=None, headers=None, timeout=5.0):
