@@ -1,5 +1,6 @@
 // AsyncLineWriter: one mutex-protected buffer that the producer appends to and
-// the writer thread swaps out and writes with write(2).
+// the writer thread swaps out and writes with write(2); deferred entries are
+// marks in that buffer, formatted by the writer thread where they stand.
 #include "emulator/observe/line_writer.hpp"
 
 #include <fcntl.h>
@@ -41,7 +42,7 @@ AsyncLineWriter::~AsyncLineWriter() {
 bool AsyncLineWriter::push(std::string_view line) {
   {
     std::lock_guard lock(mutex_);
-    if (!error_.empty() || queued_.size() + line.size() + 1 > max_queued_bytes_) {
+    if (!error_.empty() || queued_.size() + deferred_bytes_ + line.size() + 1 > max_queued_bytes_) {
       ++dropped_;
       return false;
     }
@@ -52,6 +53,28 @@ bool AsyncLineWriter::push(std::string_view line) {
   }
   wake_.notify_one();
   return true;
+}
+
+bool AsyncLineWriter::push_deferred(std::shared_ptr<DeferredLines> source, std::uint64_t token, std::size_t lines,
+                                    std::size_t bytes) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!error_.empty() || queued_.size() + deferred_bytes_ + bytes > max_queued_bytes_) {
+      ++dropped_;
+      return false;
+    }
+    deferred_.push_back({queued_.size(), std::move(source), token});
+    deferred_bytes_ += bytes;
+    queued_lines_ += lines;
+    pushed_ += lines;
+  }
+  wake_.notify_one();
+  return true;
+}
+
+void AsyncLineWriter::count_dropped() {
+  std::lock_guard lock(mutex_);
+  ++dropped_;
 }
 
 void AsyncLineWriter::flush() {
@@ -75,7 +98,7 @@ std::string AsyncLineWriter::error() const {
   return error_;
 }
 
-void AsyncLineWriter::write_all(const std::string& data) {
+void AsyncLineWriter::write_all(std::string_view data) {
   std::size_t off = 0;
   while (off < data.size()) {
     const ssize_t n = ::write(fd_, data.data() + off, data.size() - off);
@@ -91,18 +114,32 @@ void AsyncLineWriter::write_all(const std::string& data) {
 
 void AsyncLineWriter::run() {
   std::string batch;
+  std::vector<Deferred> deferred;  // swapped with deferred_: both keep their capacity
+  std::string formatted;
   for (;;) {
     std::size_t lines = 0;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || !queued_.empty(); });
-      if (queued_.empty() && stop_) return;
+      wake_.wait(lock, [&] { return stop_ || !queued_.empty() || !deferred_.empty(); });
+      if (queued_.empty() && deferred_.empty() && stop_) return;
       batch.swap(queued_);
       queued_.clear();
+      deferred.swap(deferred_);
+      deferred_bytes_ = 0;
       lines = queued_lines_;
       queued_lines_ = 0;
     }
-    write_all(batch);
+    // Text up to each mark, then the mark's lines: the order they were pushed in.
+    std::size_t off = 0;
+    for (Deferred& d : deferred) {
+      formatted.assign(batch, off, d.offset - off);
+      d.source->format(d.token, formatted);
+      write_all(formatted);
+      off = d.offset;
+      d.source.reset();
+    }
+    write_all(std::string_view(batch).substr(off));
+    deferred.clear();
     batch.clear();
     {
       std::lock_guard lock(mutex_);

@@ -3,7 +3,9 @@
 // waits for the disk: when the queue is full the line is dropped and counted,
 // so a slow disk or a stalled stderr pipe cannot delay a reply. Lines go to the
 // kernel with write(2) as soon as the writer wakes (no user-space buffer), so a
-// run that crashes keeps everything written before.
+// run that crashes keeps everything written before. A producer whose lines
+// cost time to format (the trace) queues a compact snapshot instead
+// (push_deferred): the writer thread formats it, in queue order.
 #pragma once
 
 #include <condition_variable>
@@ -14,8 +16,19 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <vector>
 
 namespace lss::observe {
+
+/// Lines that are formatted on the writer's thread, not the producer's.
+class DeferredLines {
+ public:
+  virtual ~DeferredLines() = default;
+  /// Appends the lines queued under `token` (each ending in '\n') to `out`
+  /// and gives the token's storage back. Called once per accepted token, on
+  /// the writer's thread.
+  virtual void format(std::uint64_t token, std::string& out) = 0;
+};
 
 class AsyncLineWriter {
  public:
@@ -38,6 +51,16 @@ class AsyncLineWriter {
   /// Queues `line` plus '\n'. False (and counted in dropped()) when the queue is full
   /// or the output failed. Never blocks on I/O.
   bool push(std::string_view line);
+  /// Queues `lines` lines that `source` formats on the writer's thread (its
+  /// format(token, ...) is called in queue order, after what was pushed before).
+  /// `bytes` estimates their size and counts against the queue's bound. False
+  /// (counted in dropped(); format is then never called) when full or failed.
+  /// Never blocks on I/O and does not allocate once the queue has held as many entries.
+  bool push_deferred(std::shared_ptr<DeferredLines> source, std::uint64_t token, std::size_t lines,
+                     std::size_t bytes);
+  /// Counts one entry that the producer dropped before queueing it (its own bound).
+  void count_dropped();
+  std::size_t max_queued_bytes() const { return max_queued_bytes_; }
   /// Blocks until every line queued so far has been handed to the kernel (tests, shutdown).
   void flush();
 
@@ -47,8 +70,15 @@ class AsyncLineWriter {
   std::string error() const;
 
  private:
+  /// A deferred entry, formatted where the queued text reaches `offset`.
+  struct Deferred {
+    std::size_t offset = 0;
+    std::shared_ptr<DeferredLines> source;
+    std::uint64_t token = 0;
+  };
+
   void run();
-  void write_all(const std::string& data);
+  void write_all(std::string_view data);
 
   const int fd_;
   const bool owns_fd_;
@@ -59,6 +89,8 @@ class AsyncLineWriter {
   std::condition_variable wake_;     ///< the writer: something queued, or stop
   std::condition_variable drained_;  ///< flush(): the writer caught up
   std::string queued_;               ///< under mutex_
+  std::vector<Deferred> deferred_;   ///< under mutex_: in queue order
+  std::size_t deferred_bytes_ = 0;   ///< under mutex_: their estimated size
   std::size_t queued_lines_ = 0;     ///< under mutex_
   std::uint64_t pushed_ = 0;         ///< under mutex_: lines accepted
   std::uint64_t done_ = 0;           ///< under mutex_: lines written (or lost to an error)

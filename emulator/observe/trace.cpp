@@ -1,9 +1,14 @@
-// Trace: the column table, CSV formatting and the sampling observer.
+// Trace: the column table, CSV formatting and the sampling observer (which
+// snapshots on the bus's thread and formats on the writer's).
 #include "emulator/observe/trace.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <deque>
+#include <mutex>
+#include <vector>
 #include <stdexcept>
 #include <utility>
 
@@ -104,12 +109,82 @@ TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us) {
   return r;
 }
 
+/// Snapshots of samples waiting for the writer: slots of one TraceRow per
+/// servo, allocated when the backlog first needs them and reused after (the
+/// steady state allocates nothing). The bus's thread fills a free slot; the
+/// writer's thread formats it and gives it back.
+class TraceSnapshots final : public DeferredLines {
+ public:
+  /// A slot per sample up to what the writer's byte bound could hold of rows this size.
+  static constexpr std::size_t kMinRowBytes = 28;  // "0,b,0,0,0,,0,0.0,0,0,0,0,0\n"
+
+  TraceSnapshots(std::string bus_name, std::size_t servos, std::size_t max_queued_bytes)
+      : bus_name_(std::move(bus_name)),
+        servos_(servos),
+        max_slots_(std::max<std::size_t>(2, max_queued_bytes / std::max<std::size_t>(1, servos * kMinRowBytes) + 1)),
+        last_bytes_(servos * 72) {}
+
+  /// A free slot (its index), or false when max_slots_ samples are waiting.
+  bool acquire(std::size_t& slot) {
+    std::lock_guard lock(mutex_);
+    if (free_.empty()) {
+      if (slots_.size() >= max_slots_) return false;
+      slots_.emplace_back(servos_);
+      free_.reserve(max_slots_);
+      slot = slots_.size() - 1;
+      return true;
+    }
+    slot = free_.back();
+    free_.pop_back();
+    return true;
+  }
+  /// Gives a slot back unformatted (its push was refused).
+  void release(std::size_t slot) {
+    std::lock_guard lock(mutex_);
+    free_.push_back(slot);
+  }
+  /// The rows of `slot`; only its holder touches them (deque: stable under growth).
+  std::vector<TraceRow>& rows(std::size_t slot) {
+    std::lock_guard lock(mutex_);
+    return slots_[slot];
+  }
+  /// The size of the last formatted sample: the estimate the next push counts.
+  std::size_t last_bytes() const {
+    std::lock_guard lock(mutex_);
+    return last_bytes_;
+  }
+
+  void format(std::uint64_t token, std::string& out) override {
+    const std::size_t slot = static_cast<std::size_t>(token);
+    std::vector<TraceRow>& r = rows(slot);
+    const std::size_t start = out.size();
+    for (TraceRow& row : r) {
+      row.bus = bus_name_;
+      append_row(out, row);
+      out += '\n';
+    }
+    std::lock_guard lock(mutex_);
+    last_bytes_ = out.size() - start;
+    free_.push_back(slot);
+  }
+
+ private:
+  const std::string bus_name_;  // the rows' bus cell: outlives the bus if the writer does
+  const std::size_t servos_;
+  const std::size_t max_slots_;
+  mutable std::mutex mutex_;
+  std::deque<std::vector<TraceRow>> slots_;  ///< under mutex_ (the structure; a slot's rows belong to its holder)
+  std::vector<std::size_t> free_;            ///< under mutex_
+  std::size_t last_bytes_;                   ///< under mutex_
+};
+
 TraceRecorder::TraceRecorder(bus::Bus& bus, std::shared_ptr<AsyncLineWriter> writer, double rate_hz)
     : bus_(bus),
       writer_(std::move(writer)),
       period_us_(rate_hz > 0 ? std::max<TimeUs>(1, std::llround(1e6 / rate_hz)) : 0),
       next_us_(bus.now_us()) {
   if (!(rate_hz > 0)) throw std::invalid_argument("trace rate must be positive");
+  snapshots_ = std::make_shared<TraceSnapshots>(bus.config().name, bus.servo_count(), writer_->max_queued_bytes());
   bus_.add_observer(this);
 }
 
@@ -122,13 +197,18 @@ void TraceRecorder::on_physics(const bus::PhysicsEvent& e) {
   // after a gap (every servo off: no periods) one period after this sample.
   next_us_ += period_us_;
   if (next_us_ <= e.at_us) next_us_ = e.at_us + period_us_;
-  block_.clear();
-  for (std::size_t slot = 0; slot < bus_.servo_count(); ++slot) {
-    if (slot) block_ += '\n';
-    append_row(block_, sample_servo(bus_, slot, e.at_us));
-  }
   ++samples_;
-  writer_->push(block_);
+  std::size_t slot = 0;
+  if (!snapshots_->acquire(slot)) {
+    writer_->count_dropped();
+    return;
+  }
+  std::vector<TraceRow>& rows = snapshots_->rows(slot);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    rows[i] = sample_servo(bus_, i, e.at_us);
+    rows[i].bus = {};  // set by the writer's thread from the snapshots' own copy of the name
+  }
+  if (!writer_->push_deferred(snapshots_, slot, rows.size(), snapshots_->last_bytes())) snapshots_->release(slot);
 }
 
 }  // namespace lss::observe

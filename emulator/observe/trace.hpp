@@ -2,6 +2,8 @@
 // in virtual time, one CSV row per servo with what its sensors and firmware
 // say. Sampled at the end of a physics period (the bus's PhysicsEvent), so a
 // trace is a pure function of the run: the same run gives the same file.
+// The bus's thread only copies the numbers (a TraceRow per servo, into
+// storage reused from sample to sample); the writer's thread formats them.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +45,8 @@ std::string to_csv_row(const TraceRow& row);
 /// between periods (from a PhysicsEvent): the plant's readings are then final.
 TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us);
 
+class TraceSnapshots;
+
 /// Samples a bus at `rate_hz` and writes the CSV through an AsyncLineWriter.
 /// Registers itself on the bus; the first sample is taken at the first physics
 /// period after construction, then every 1/rate_hz s from it (on the period
@@ -60,7 +64,8 @@ class TraceRecorder final : public bus::BusObserver {
   void on_physics(const bus::PhysicsEvent& e) override;
 
   void flush() { writer_->flush(); }
-  /// Samples (all servos' rows of one time) lost to a full queue (all users of the writer).
+  /// Samples (all servos' rows of one time) lost to a full queue (all users of the writer):
+  /// a sample is dropped when the writer's byte bound is reached, as its lines would be.
   std::uint64_t dropped() const { return writer_->dropped(); }
   std::string error() const { return writer_->error(); }
   std::uint64_t samples() const { return samples_; }
@@ -71,7 +76,7 @@ class TraceRecorder final : public bus::BusObserver {
   TimeUs period_us_;
   TimeUs next_us_;
   std::uint64_t samples_ = 0;
-  std::string block_;  ///< rows of one sample, reused
+  std::shared_ptr<TraceSnapshots> snapshots_;  ///< shared with the writer until formatted
 };
 
 }  // namespace lss::observe

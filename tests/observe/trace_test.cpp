@@ -3,12 +3,16 @@
 #include "emulator/observe/trace.hpp"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/servo/eeprom_store.hpp"
@@ -17,6 +21,30 @@ using namespace lss;
 using namespace lss::observe;
 
 namespace {
+
+/// The rows the trace took before its formatting moved to the writer: each
+/// servo's row formatted on the bus's thread at every sample time (10 ms grid).
+struct FormatNow final : bus::BusObserver {
+  explicit FormatNow(bus::Bus& b) : bus(b) { bus.add_observer(this); }
+  ~FormatNow() override { bus.remove_observer(this); }
+  bus::EventMask events() const override { return bus::kPhysicsEvents; }
+  void on_physics(const bus::PhysicsEvent& e) override {
+    if (e.at_us % 10'000 != 0) return;
+    for (std::size_t slot = 0; slot < bus.servo_count(); ++slot) rows.push_back(to_csv_row(sample_servo(bus, slot, e.at_us)));
+  }
+  bus::Bus& bus;
+  std::vector<std::string> rows;
+};
+
+std::string temp_csv() {
+  std::random_device rd;
+  return (std::filesystem::temp_directory_path() / ("lss-trace-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + ".csv"))
+      .string();
+}
+
+void send(bus::Bus& b, const std::string& s, TimeUs at) {
+  b.host_write(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), at, 115200);
+}
 
 std::vector<std::string> lines_of(const std::string& path) {
   std::ifstream in(path);
@@ -71,4 +99,71 @@ TEST(TraceRecorder, ARateThatIsNotPositiveIsRefused) {
   servo::MemoryEepromStore store;
   bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(1), store, 0);
   EXPECT_THROW(TraceRecorder(b, AsyncLineWriter::open("/dev/null"), 0.0), std::invalid_argument);
+}
+
+TEST(TraceRecorder, RowsFormattedOnTheWriterAreTheRowsOfTheBusAtEachSample) {
+  const std::string path = temp_csv();
+  bus::BusConfig cfg;
+  cfg.servos = {{1, "LSS-ST1", 0}, {2, "LSS-ST1", 0}, {3, "LSS-HS1", 0}};
+  servo::MemoryEepromStore store;
+  bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(3), store, 0);
+  {
+    auto writer = AsyncLineWriter::open(path);
+    TraceRecorder trace(b, writer, 100.0);
+    FormatNow now(b);  // after the trace: sees each period in the same state
+    send(b, "#1D-450\r#3WD300\r", 1'300'000);
+    send(b, "#2D900T400\r", 1'500'000);
+    b.advance_to(2'499'999);
+    trace.flush();
+    EXPECT_EQ(trace.samples(), 250u);
+    EXPECT_EQ(lines_of(path), now.rows) << "byte for byte what formatting on the bus's thread gave";
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(TraceRecorder, AStalledOutputDropsWholeSamplesAndCountsThem) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  // Fill the pipe so the writer's first write blocks: nothing drains until we read.
+  ASSERT_EQ(::fcntl(fds[1], F_SETFL, O_NONBLOCK), 0);
+  std::string fill(4096, 'f');
+  fill.back() = '\n';
+  std::size_t filled = 0;
+  for (ssize_t n; (n = ::write(fds[1], fill.data(), fill.size())) > 0;) filled += static_cast<std::size_t>(n);
+  ASSERT_EQ(::fcntl(fds[1], F_SETFL, 0), 0);
+  bus::BusConfig cfg;
+  cfg.servos = {{1, "LSS-ST1", 0}, {2, "LSS-ST1", 0}};
+  servo::MemoryEepromStore store;
+  bus::Bus b(cfg, std::make_unique<bus::KinematicPlant>(2), store, 0);
+  std::string got;
+  std::thread reader;
+  std::uint64_t samples = 0, dropped = 0;
+  {
+    auto writer = std::make_shared<AsyncLineWriter>(fds[1], true, "pipe", 2048);
+    TraceRecorder trace(b, writer, 100.0);
+    b.advance_to(999'999);  // 100 samples of ~2 x 40 bytes: far more than 2 KiB
+    samples = trace.samples();
+    dropped = trace.dropped();
+    EXPECT_EQ(samples, 100u);
+    EXPECT_GT(dropped, 0u);
+    EXPECT_LT(dropped, samples);
+    reader = std::thread([&] {
+      char buf[65536];
+      for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) got.append(buf, static_cast<std::size_t>(n));
+    });
+    trace.flush();
+    EXPECT_EQ(writer->written(), 2 * (samples - dropped));
+  }  // the writer closes the pipe: the reader sees its end
+  reader.join();
+  ::close(fds[0]);
+  ASSERT_GE(got.size(), filled);
+  std::vector<std::string> rows;
+  std::stringstream ss(got.substr(filled));
+  for (std::string l; std::getline(ss, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 2 * (samples - dropped)) << "whole samples, none torn";
+  for (std::size_t i = 0; i < rows.size(); i += 2) {
+    EXPECT_EQ(rows[i].substr(0, rows[i].find(',')), rows[i + 1].substr(0, rows[i + 1].find(','))) << "one time per sample";
+    EXPECT_NE(rows[i].find(",bus0,1,"), std::string::npos) << rows[i];
+    EXPECT_NE(rows[i + 1].find(",bus0,2,"), std::string::npos) << rows[i + 1];
+  }
 }

@@ -12,6 +12,8 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 using lss::observe::AsyncLineWriter;
 
@@ -83,4 +85,41 @@ TEST(AsyncLineWriter, AStalledReaderDropsAndCountsInsteadOfBlocking) {
     while (std::getline(in, l)) EXPECT_EQ(l.size(), 100u);
   }
   ::close(fds[0]);
+}
+
+namespace {
+
+/// Formats "d<token>" and notes the thread it ran on.
+struct RecordingSource final : lss::observe::DeferredLines {
+  std::vector<std::thread::id> threads;
+  void format(std::uint64_t token, std::string& out) override {
+    threads.push_back(std::this_thread::get_id());
+    out += "d" + std::to_string(token) + "\n";
+  }
+};
+
+}  // namespace
+
+TEST(AsyncLineWriter, DeferredLinesAreFormattedOnTheWriterThreadInQueueOrder) {
+  const std::string path = temp_path("lss-writer-deferred");
+  auto source = std::make_shared<RecordingSource>();
+  {
+    AsyncLineWriter w(AsyncLineWriter::open_output(path), true, path, 64);
+    EXPECT_TRUE(w.push("a"));
+    EXPECT_TRUE(w.push_deferred(source, 1, 1, 3));
+    EXPECT_TRUE(w.push("b"));
+    EXPECT_TRUE(w.push_deferred(source, 2, 1, 3));
+    EXPECT_TRUE(w.push_deferred(source, 3, 1, 3));
+    w.flush();
+    EXPECT_EQ(slurp(path), "a\nd1\nb\nd2\nd3\n");
+    EXPECT_EQ(w.written(), 5u);
+    ASSERT_EQ(source->threads.size(), 3u);
+    for (auto id : source->threads) EXPECT_NE(id, std::this_thread::get_id());
+    // The estimate counts against the bound: 70 bytes do not fit in 64.
+    EXPECT_FALSE(w.push_deferred(source, 4, 1, 70));
+    EXPECT_EQ(w.dropped(), 1u);
+    w.flush();
+    EXPECT_EQ(source->threads.size(), 3u) << "a refused entry is never formatted";
+  }
+  std::filesystem::remove(path);
 }
