@@ -4,8 +4,10 @@
 #include "emulator/control/json.hpp"
 #include "protocol/printable.hpp"
 
+#include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 namespace lss::control {
 namespace {
@@ -91,6 +93,16 @@ Json parse_body(std::string_view text) {
   return j;
 }
 
+void require_fields(const Json& body, std::span<const std::string_view> known, std::span<const std::string_view> extra) {
+  require_object(body);
+  for (auto it = body.begin(); it != body.end(); ++it) {
+    if (listed(known, it.key()) || listed(extra, it.key())) continue;
+    std::string names;
+    for (auto k : known) names += (names.empty() ? "" : ", ") + std::string(k);
+    fail(it.key(), "unknown field (known: " + names + ")");
+  }
+}
+
 bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud, std::span<const std::string_view> extra_fields) {
   require_object(body);
   auto kit = body.find("kind");
@@ -98,6 +110,13 @@ bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud, std::s
   if (!kit->is_string()) fail("kind", "must be a string");
   const bus::FaultKindInfo* info = bus::find_fault_kind(kit->get_ref<const std::string&>());
   if (info == nullptr) fail("kind", "unknown fault kind " + in_quotes(kit->get_ref<const std::string&>()));
+  std::vector<std::string_view> known = {"kind", bus::servo_param().name, bus::probability_param().name,
+                                         bus::duration_param().name};
+  for (const auto& p : info->params) known.push_back(p.name);
+  for (auto it = body.begin(); it != body.end(); ++it)  // another kind's parameter: say so, not "unknown"
+    if (!listed(known, it.key()) && !listed(extra_fields, it.key()) && bus::is_fault_param_name(it.key()))
+      fail(it.key(), "does not apply to kind " + in_quotes(info->name));
+  require_fields(body, known, extra_fields);
 
   bus::FaultSpec spec;
   spec.kind = info->kind;
@@ -115,10 +134,6 @@ bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud, std::s
       continue;
     } else if (const bus::FaultParam* param = bus::find_fault_param(*info, key)) {
       param->set(spec, param_field(v, *param, bus_baud));
-    } else if (bus::is_fault_param_name(key)) {
-      fail(key, "does not apply to kind " + in_quotes(info->name));
-    } else {
-      fail(key, "unknown field");
     }
   }
   for (const auto& p : info->params) {
@@ -134,8 +149,8 @@ bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud, std::s
   return spec;
 }
 
-PowerAction parse_power_action(const Json& body, std::string_view field) {
-  require_object(body);
+PowerAction parse_power_action(const Json& body, std::string_view field, std::span<const std::string_view> extra_fields) {
+  require_fields(body, std::array{field}, extra_fields);
   auto it = body.find(std::string(field));
   if (it == body.end()) fail(field, "is required (\"off\", \"on\" or \"cycle\")");
   if (!it->is_string()) fail(field, "must be \"off\", \"on\" or \"cycle\"");
@@ -147,9 +162,7 @@ PowerAction parse_power_action(const Json& body, std::string_view field) {
 }
 
 std::int32_t parse_servo_mode(const Json& body) {
-  require_object(body);
-  for (auto it = body.begin(); it != body.end(); ++it)
-    if (it.key() != "mode") fail(it.key(), "unknown field");
+  require_fields(body, std::array<std::string_view, 1>{"mode"});
   auto it = body.find("mode");
   if (it == body.end()) fail("mode", "is required (\"serial\", \"rc_position\" or \"rc_wheel\")");
   if (!it->is_string()) fail("mode", "must be \"serial\", \"rc_position\" or \"rc_wheel\"");
@@ -168,13 +181,12 @@ std::string_view servo_mode_name(std::int32_t rc_mode) {
 }
 
 EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields) {
-  require_object(body);
+  require_fields(body, std::array<std::string_view, 2>{bus::kSupplyMvRange.name, bus::kAmbientDcRange.name}, extra_fields);
   EnvironmentChange change;
   for (auto it = body.begin(); it != body.end(); ++it) {
     const std::string& key = it.key();
     if (key == bus::kSupplyMvRange.name) change.supply_mv = env_field(it.value(), bus::kSupplyMvRange);
     else if (key == bus::kAmbientDcRange.name) change.ambient_dc = env_field(it.value(), bus::kAmbientDcRange);
-    else if (!listed(extra_fields, key)) fail(key, "unknown field (expected supply_mv and/or ambient_dc)");
   }
   if (!change.supply_mv && !change.ambient_dc) throw RequestError("supply_mv", "give supply_mv and/or ambient_dc");
   return change;

@@ -34,13 +34,21 @@ class RequestError : public std::runtime_error {
 /// Parses a JSON text (bounded nesting depth); throws RequestError on bad JSON.
 Json parse_body(std::string_view text);
 
+/// The one rule of every request body (every endpoint, every scenario action):
+/// `body` is a JSON object and each of its keys is one of `known` or `extra`;
+/// the first other key is a RequestError naming it and listing `known`.
+void require_fields(const Json& body, std::span<const std::string_view> known,
+                    std::span<const std::string_view> extra = {});
+
 /// The body of POST /v1/faults (also a scenario's fault entry, `extra_fields`
 /// are further keys the caller allows and handles itself), checked against the
 /// fault-kind table for a bus at `bus_baud`. Throws RequestError.
 bus::FaultSpec parse_fault_spec(const Json& body, std::uint32_t bus_baud,
                                 std::span<const std::string_view> extra_fields = {});
-/// {"action": "off"|"on"|"cycle"}. Throws RequestError.
-PowerAction parse_power_action(const Json& body, std::string_view field = "action");
+/// {"action": "off"|"on"|"cycle"} (`field` names the key; `extra_fields` are further
+/// keys the caller allows and handles itself). Throws RequestError.
+PowerAction parse_power_action(const Json& body, std::string_view field = "action",
+                               std::span<const std::string_view> extra_fields = {});
 /// {"mode": "serial" | "rc_position" | "rc_wheel"} → 0, 1, 2 (the CRC values).
 std::int32_t parse_servo_mode(const Json& body);
 /// The name of a mode (0, 1, 2, as CRC numbers them): the one vocabulary of

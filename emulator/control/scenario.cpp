@@ -30,6 +30,7 @@ constexpr std::size_t kMaxEvents = 100'000;
 
 // Fields every event may have, whatever its action.
 constexpr std::string_view kCommon[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times"};
+constexpr std::string_view kPowerExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times", "servo"};
 constexpr std::string_view kFaultExtra[] = {"action", "at_s", "at_ms", "bus", "every_s", "every_ms", "times", "name"};
 
 struct Context {
@@ -130,7 +131,7 @@ void parse_power_event(const ActionInput& in, ScenarioEvent& ev) {
   if (id < 0 || id > bus::kMaxServoId) in.ctx.fail("servo", bus::between_text(0, bus::kMaxServoId, true));
   ev.servo = static_cast<std::uint8_t>(id);
   check_servo(in, ev.servo);
-  ev.power = parse_power_action(in.j, "power");
+  ev.power = parse_power_action(in.j, "power", kPowerExtra);
 }
 
 // The actions a scenario event may take, by the name of its `action` field.

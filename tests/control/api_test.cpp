@@ -126,6 +126,38 @@ TEST_F(ApiTest, FaultBodyErrorsAre400NamingTheField) {
   EXPECT_TRUE(bus0.log.empty());
 }
 
+// One rule for every endpoint that takes a body: a field it does not know is a 400 naming that
+// field, even beside valid ones, and nothing is done; a typo of a required field is named too.
+TEST_F(ApiTest, EveryEndpointRefusesUnknownFieldsByName) {
+  struct Case {
+    const char* method;
+    const char* path;
+    const char* valid;  // a body the endpoint accepts, to which "foo" is added
+  };
+  const Case cases[] = {
+      {"POST", "/v1/servos/2/power", R"("action":"off")"},
+      {"POST", "/v1/servos/2/mode", R"("mode":"serial")"},
+      {"PUT", "/v1/environment", R"("supply_mv":7400)"},
+      {"PATCH", "/v1/environment", R"("ambient_dc":300)"},
+      {"POST", "/v1/faults", R"("kind":"drop_reply","servo":2)"},
+      {"POST", "/v1/buses/bus0/servos/2/power", R"("action":"on")"},
+      {"POST", "/v1/buses/bus0/faults", R"("kind":"delay_reply","delay_ms":5)"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(std::string(c.method) + " " + c.path);
+    EXPECT_LT(call(c.method, c.path, std::string("{") + c.valid + "}").status, 300u);  // the valid body is taken
+    bus0.log.clear();
+    auto r = call(c.method, c.path, std::string("{") + c.valid + R"(,"foo":1})");
+    EXPECT_EQ(r.status, 400u);
+    const std::string error = r.body["error"].get<std::string>();
+    EXPECT_EQ(error.rfind("field 'foo': unknown field (known: ", 0), 0u) << error;
+    EXPECT_TRUE(bus0.log.empty()) << "nothing done for a refused body";
+  }
+  auto typo = call("POST", "/v1/servos/2/power", R"({"acton":"off"})");
+  EXPECT_EQ(typo.status, 400u);
+  EXPECT_EQ(typo.body["error"], "field 'acton': unknown field (known: action)");
+}
+
 TEST_F(ApiTest, EngineRefusalIs400) {
   bus0.refuse_next_fault = true;
   auto r = call("POST", "/v1/faults", R"({"kind":"drop_reply"})");

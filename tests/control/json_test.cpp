@@ -80,7 +80,7 @@ TEST(FaultSpecJson, ErrorsNameTheField) {
   EXPECT_EQ(error_of(R"({"kind":"blok"})"), "field 'kind': unknown fault kind 'blok'");
   EXPECT_EQ(error_of(R"({"kind":"delay_reply"})"), "field 'delay_ms': is required for kind 'delay_reply'");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","delay_ms":5})"), "field 'delay_ms': does not apply to kind 'drop_reply'");
-  EXPECT_EQ(error_of(R"({"kind":"drop_reply","dleay":5})"), "field 'dleay': unknown field");
+  EXPECT_EQ(error_of(R"({"kind":"drop_reply","dleay":5})"), "field 'dleay': unknown field (known: kind, servo, probability, duration_ms)");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","probability":1.5})"), "field 'probability': must be between 0 and 1");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","probability":"half"})"), "field 'probability': must be a number");
   EXPECT_EQ(error_of(R"({"kind":"drop_reply","servo":254})"), "field 'servo': must be between 0 and 250");  // IDs on a bus: 0..250

@@ -131,7 +131,7 @@ TEST(ScenarioParse, ErrorsNameFileEventAndField) {
   EXPECT_EQ(error_of("[[event]]\nat_s = 1\naction = \"power\"\nservo = 1\npower = \"reboot\"\n"),
             "s.toml: event 1 (line 1): field 'power': must be \"off\", \"on\" or \"cycle\", not 'reboot'");
   EXPECT_EQ(error_of("[[event]]\nat_s = 1\naction = \"environment\"\nsuply_mv = 5\n"),
-            "s.toml: event 1 (line 1): field 'suply_mv': unknown field (expected supply_mv and/or ambient_dc)");
+            "s.toml: event 1 (line 1): field 'suply_mv': unknown field (known: supply_mv, ambient_dc)");
   EXPECT_EQ(error_of("[[event]]\nat_s = 1\naction = \"clear_faults\"\nbus = \"bus9\"\n"),
             "s.toml: event 1 (line 1): field 'bus': no bus named 'bus9'");
   EXPECT_EQ(error_of("[[event]]\nat_s = 1\naction = \"clear_faults\"\nservo = 2\n"),
