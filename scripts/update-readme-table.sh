@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates the README's command table from `lss-emu --list-commands`
+# Regenerates the README's options table from `lss-emu --list-options` (between
+# the options:begin/end markers), its command table from `lss-emu --list-commands`
 # (between the commands:begin/end markers) and the fault-kind table of README.md
 # and docs/control-api.md from `lss-emu --list-faults` (faults:begin/end).
 # tests/e2e checks they agree.
@@ -20,6 +21,8 @@ _, tail = rest.split(end, 1)
 open(path, "w").write(head + begin + table + end + tail)
 PY
 }
+"$bin" --list-options > "$table"
+splice "$top/README.md" options
 "$bin" --list-commands > "$table"
 splice "$top/README.md" commands
 "$bin" --list-faults > "$table"

@@ -16,5 +16,5 @@ add_library(lss_control STATIC
 )
 target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control
-  PUBLIC lss_bus lss_faults lss_io lss_observe nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
+  PUBLIC lss_version lss_bus lss_faults lss_io lss_observe nlohmann_json::nlohmann_json spdlog::spdlog Boost::headers Threads::Threads
   PRIVATE lss_toml CLI11::CLI11)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "emulator/control/json.hpp"
+#include "emulator/version.hpp"
 #include "emulator/control/target.hpp"
 
 namespace lss::control {
@@ -24,7 +25,7 @@ struct ApiResponse {
 class Api {
  public:
   /// Targets must outlive the Api; at least one.
-  explicit Api(std::vector<ControlTarget*> targets, std::string version = "0.1.0");
+  explicit Api(std::vector<ControlTarget*> targets, std::string version = std::string(kVersion));
 
   /// Handles one request. Never throws: every failure is a 4xx/5xx response.
   ApiResponse handle(std::string_view method, std::string_view target, std::string_view body);

@@ -53,6 +53,19 @@ struct Attached {
 
 }  // namespace
 
+namespace {
+std::vector<ScenarioBusInfo> bus_infos(const daemon::Options& opts) {
+  std::vector<ScenarioBusInfo> infos;
+  for (const auto& b : opts.buses) infos.push_back({b.name, b.ids, b.baud});
+  return infos;
+}
+}  // namespace
+
+void check_inputs(const daemon::Options& opts) {
+  if (!opts.scenario.empty()) Scenario::load_file(opts.scenario, bus_infos(opts));
+  if (!opts.control.empty() && !opts.control_token_file.empty()) read_token_file(opts.control_token_file);
+}
+
 void attach(daemon::App& app) {
   set_control_logger(app.logger("control"));
   auto c = std::make_shared<Attached>();
@@ -76,9 +89,7 @@ void attach(daemon::App& app) {
   const daemon::Options& opts = app.options();
 
   if (!opts.scenario.empty()) {
-    std::vector<ScenarioBusInfo> infos;
-    for (std::size_t i = 0; i < app.bus_count(); ++i) infos.push_back({app.bus_options(i).name, app.bus_options(i).ids, app.bus_options(i).baud});
-    c->scenario = std::make_unique<Scenario>(Scenario::load_file(opts.scenario, infos));
+    c->scenario = std::make_unique<Scenario>(Scenario::load_file(opts.scenario, bus_infos(opts)));
     control_logger()->info("scenario {}: {} event(s) loaded", opts.scenario, c->scenario->events().size());
     c->timer = std::make_unique<ScenarioTimer>(app.io(), *c->scenario, c->target_ptrs, [&app] { return app.sync_now_us(0); });
   }

@@ -25,7 +25,7 @@ bool equal_constant_time(std::string_view a, std::string_view b) {
 }  // namespace
 
 std::string read_token_file(const std::string& path, std::string_view option) {
-  const std::string what = std::string(option) + " " + path;
+  const std::string what = std::string(option) + " = " + path;  // the shape of every option message
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(what + ": cannot read it");
   std::ostringstream text;

@@ -411,7 +411,11 @@ int run_ctl(int argc, char** argv) {
   try {
     app.parse(args);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::string what = e.what();  // one line, with ctl's prefix (CLI11's own exit() adds a second)
+    std::replace(what.begin(), what.end(), '\n', ' ');
+    std::cerr << "lss-emu ctl: error: " << what << " (see lss-emu ctl --help)\n";
+    return 2;
   }
   if (kinds->parsed()) {
     if (o.kinds_markdown) std::cout << bus::fault_kinds_markdown();

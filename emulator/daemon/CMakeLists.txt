@@ -13,5 +13,5 @@ target_link_libraries(lss_daemon PUBLIC lss_options lss_bus_setup lss_bus lss_ph
                       lss_write_behind_store lss_observe lss_record lss_control spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(lss-emu main.cpp)
-target_link_libraries(lss-emu PRIVATE lss_daemon lss_replay lss_control lss_protocol)
+target_link_libraries(lss-emu PRIVATE lss_version lss_daemon lss_replay lss_control lss_protocol)
 set_target_properties(lss-emu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -73,4 +73,10 @@ namespace lss::control {
 /// the daemon prints it and exits with status 2.
 void attach(daemon::App& app);
 
+/// Reads what attach will need from files (--scenario, --control-token-file) and
+/// checks it against the configured buses, creating nothing. The daemon calls it
+/// before it builds a bus or an endpoint, so a bad file is reported before
+/// anything exists. Throws std::exception with a one-line message.
+void check_inputs(const daemon::Options& options);
+
 }  // namespace lss::control

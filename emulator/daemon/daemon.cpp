@@ -5,6 +5,7 @@
 
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <ctime>
@@ -119,8 +120,12 @@ class Daemon final : public App {
   explicit Daemon(const Options& options) : options_(options), signals_(io_) {
     log_ = subsystem_logger("daemon");
     start_ = Clock::now();
+    // Every input is checked (files read, models compiled) before anything is created: a
+    // mistake exits with its one line and leaves no pty link and no log line behind.
+    if (!options_.control.empty() || !options_.scenario.empty()) wrap_startup([&] { control::check_inputs(options_); });
     for (std::size_t i = 0; i < options_.buses.size(); ++i) build_bus(i);
     if (!options_.record.empty()) start_recording();
+    for (auto& rt : buses_) build_endpoints(*rt);
   }
 
   // --- App ---
@@ -168,18 +173,36 @@ class Daemon final : public App {
     auto rt = std::make_unique<BusRuntime>();
     rt->options = options_.buses[index];
     const BusOptions& bo = rt->options;
-    auto bus_log = subsystem_logger("bus");
-    const std::filesystem::path dir = open_state_dir(*rt);
+    open_state_dir(*rt);
     const bus::BusConfig bc = bus_config(options_, bo);
     build_eeprom_stores(*rt, bc);
     build_bus_and_driver(*rt, bc);
-    if (!bo.pty.empty()) build_pty(*rt);
-    if (!bo.tcp.empty()) build_tcp(*rt);
-    if (!bo.rfc2217.empty()) build_rfc2217(*rt);
-    bus_log->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name, bo.servos.size(),
-                  bo.model, ids_text(bo.ids), bo.baud, options_.timing == bus::Timing::Fast ? "fast" : "real",
-                  options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic", dir.string());
     buses_.push_back(std::move(rt));
+  }
+
+  /// The bus's pty, TCP and RFC 2217 endpoints, once every bus was built without error.
+  void build_endpoints(BusRuntime& rt) {
+    const BusOptions& bo = rt.options;
+    if (!bo.pty.empty()) build_pty(rt);
+    if (!bo.tcp.empty()) build_tcp(rt);
+    if (!bo.rfc2217.empty()) build_rfc2217(rt);
+    subsystem_logger("bus")->info("bus {}: {} x {} (IDs {}), {} baud, timing {}, physics {}, state {}", bo.name,
+                                  bo.servos.size(), bo.model, ids_text(bo.ids), bo.baud,
+                                  options_.timing == bus::Timing::Fast ? "fast" : "real",
+                                  options_.physics == PhysicsKind::Mujoco ? "mujoco" : "kinematic",
+                                  (std::filesystem::path(options_.state_dir) / bo.name).string());
+  }
+
+  /// Runs `fn`; an exception becomes a StartupError with its message (exit status 2).
+  template <class F>
+  static void wrap_startup(F&& fn) {
+    try {
+      fn();
+    } catch (const StartupError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw StartupError(e.what());
+    }
   }
 
   /// The bus's EEPROM directory, <state-dir>/<bus name>/ (servo-<serial>.json files); returns its path.
@@ -188,7 +211,10 @@ class Daemon final : public App {
     try {
       rt.file_store = std::make_unique<servo::FileEepromStore>(dir);
     } catch (const std::exception& e) {
-      throw StartupError(std::string("state-dir = ") + dir.string() + ": " + e.what());
+      auto it = options_.origin.find("state_dir");
+      const std::string where = it != options_.origin.end() ? it->second.where + " = " + it->second.shown
+                                                            : "state_dir = " + options_.state_dir;
+      throw StartupError(where + ": bus " + rt.options.name + ": " + e.what());
     }
     return dir;
   }
@@ -216,7 +242,13 @@ class Daemon final : public App {
     try {
       plant = make_plant(options_, bo);
     } catch (const std::exception& e) {
-      throw StartupError(std::string(bo.mjcf.empty() ? "physics" : "mjcf = " + bo.mjcf) + ": " + e.what());
+      std::string what = e.what();  // MuJoCo's messages span lines: the error is one
+      std::replace(what.begin(), what.end(), '\n', ' ');
+      auto it = bo.origin.find("mjcf");
+      const std::string where = bo.mjcf.empty() ? "physics"
+                                : it != bo.origin.end() ? it->second.where + " = " + it->second.shown
+                                                        : "bus " + bo.name + " mjcf = " + bo.mjcf;
+      throw StartupError(where + ": " + what);
     }
     if (!options_.record.empty()) {
       rt.recorded.name = bo.name;
@@ -429,7 +461,7 @@ class Daemon final : public App {
       log_->info("  /usr/bin/python3 -c \"import serial,time; s=serial.Serial('{}', {}, timeout=0.1); time.sleep({:.2f}); "
                  "s.write(b'#{}QD\\r'); print(s.read_until(b'\\r'))\"",
                  b.pty->link_path(), b.options.baud, boot, id);
-      log_->info("  or: picocom -b {} --echo {}   (type #{}QD and Enter; quit with Ctrl-A Ctrl-X)", b.options.baud,
+      log_->info("  or: picocom -b {} --echo --imap crcrlf {}   (type #{}QD and Enter; quit with Ctrl-A Ctrl-X)", b.options.baud,
                  b.pty->link_path(), id);
     } else if (b.tcp) {
       log_->info("ready: talk to it with pyserial: serial.serial_for_url('socket://{}', timeout=0.1)",

@@ -1,4 +1,5 @@
 // lss-emu: the daemon's entry point. Parses options (exit 2 on a bad one),
+// prints the version for --version, the options table for --list-options,
 // prints the command table for --list-commands (the fault-kind table for
 // --list-faults), writes the generated MJCF for --write-mjcf, hands `lss-emu ctl ...`
 // to the control client, `lss-emu replay ...` to the replayer, `lss-emu sniff FILE`
@@ -13,6 +14,7 @@
 #include "emulator/setup/options.hpp"
 #include "emulator/observe/record_replay.hpp"
 #include "emulator/observe/sniff_cli.hpp"
+#include "emulator/version.hpp"
 #include "protocol/command.hpp"
 #include "protocol/markdown.hpp"
 
@@ -25,6 +27,14 @@ int main(int argc, char** argv) {
   if (argc > 1 && std::strcmp(argv[1], "sniff") == 0) return lss::observe::run_sniff_cli(argc, argv, std::cout, std::cerr);
   auto cl = lss::daemon::parse_command_line(argc, argv);
   if (cl.exit_code) return *cl.exit_code;
+  if (cl.options.print_version) {
+    std::cout << "lss-emu " << lss::kVersion << "\n";
+    return 0;
+  }
+  if (cl.options.list_options) {
+    std::cout << lss::daemon::options_markdown();
+    return 0;
+  }
   if (cl.options.list_commands) {
     std::cout << lss::protocol::command_table_markdown();
     std::cout.flush();

@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <set>
@@ -188,7 +189,7 @@ const OptionDef kOptions[] = {
        b.pty = as_string(in);
        if (b.pty == "none") b.pty.clear();
      }},
-    {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint (port 0 picks one)", .default_text = "off",
+    {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint, pyserial's socket://HOST:PORT (port 0 picks one)", .default_text = "off",
      .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); }},
     {.key = "rfc2217", .type_name = "HOST:PORT",
      .help = "RFC 2217 (Telnet COM port) endpoint, pyserial's rfc2217://HOST:PORT; the client's baud applies "
@@ -283,6 +284,10 @@ const OptionDef kOptions[] = {
     {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
      .default_of = [](const Options& d) { return d.log_level; },
      .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
+    {.key = "version", .place = Place::CommandLine, .help = "print the version and exit",
+     .top = [](const Input&, Options& o) { o.print_version = true; }},
+    {.key = "list_options", .place = Place::CommandLine, .help = "print this table of options (Markdown) and exit",
+     .top = [](const Input&, Options& o) { o.list_options = true; }},
     {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
      .top = [](const Input&, Options& o) { o.list_commands = true; }},
     {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
@@ -346,6 +351,54 @@ std::vector<OptionKey> option_keys() {
 }
 
 namespace {
+
+// --- the command line's names ------------------------------------------------------------------
+
+// Edit distance (insertions, deletions, substitutions) between two option names.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The first argument that is no option of the table ("--servo", "1" where no value is due), as the one
+// line that names it and the closest option name (a typo of a third of its letters at most); empty: none.
+std::string unknown_argument(int argc, const char* const* argv) {
+  std::vector<std::string> names = {"--help"};
+  for (const auto& d : kOptions)
+    if (d.place != Place::File) names.push_back(cli_name(d));
+  auto takes_value = [](std::string_view name) {
+    const OptionDef* d = find_option(normalize_key(std::string(name.substr(2))));
+    return d != nullptr && !d->type_name.empty();
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg == "-h") continue;
+    if (!arg.starts_with("--")) return "unexpected argument " + std::string(arg) + " (options start with --; see --help)";
+    const std::string_view name = arg.substr(0, arg.find('='));
+    if (std::find(names.begin(), names.end(), name) != names.end()) {
+      if (name.size() == arg.size() && takes_value(name)) ++i;  // its value follows
+      continue;
+    }
+    std::string best;
+    std::size_t best_d = std::string::npos;
+    for (const auto& n : names)
+      if (const std::size_t d = edit_distance(name, n); d < best_d) best_d = d, best = n;
+    std::string line = "unknown option " + std::string(name);
+    if (best_d <= std::max<std::size_t>(1, (name.size() - 2) / 3)) return line + " (did you mean " + best + "?)";
+    return line + " (see --help)";
+  }
+  return {};
+}
 
 // --- the file ----------------------------------------------------------------------------------
 
@@ -421,6 +474,16 @@ void load_table(const toml::table& root, const std::string& file, Options& opts)
                           const std::string& value, std::string_view problem) {
   if (auto it = origins.find(key); it != origins.end()) fail(it->second.where, it->second.shown, problem);
   fail(fallback + std::string(key), value, problem);
+}
+
+// A file the daemon reads at start (`key` names it in messages): it must exist and be a file.
+void check_readable_file(const Origins& origins, std::string_view key, const std::string& path,
+                         const std::string& fallback = "") {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (st.type() == std::filesystem::file_type::not_found) fail_at(origins, key, fallback, path, "no such file");
+  if (ec) fail_at(origins, key, fallback, path, "cannot read it (" + ec.message() + ")");
+  if (std::filesystem::is_directory(st)) fail_at(origins, key, fallback, path, "a directory, not a file");
 }
 
 }  // namespace
@@ -502,6 +565,11 @@ void load_config_file(const std::string& path, Options& opts) {
 
 void finalize(Options& opts) {
   if (opts.state_dir.empty()) opts.state_dir = default_state_dir();
+  if (std::error_code ec; std::filesystem::exists(opts.state_dir, ec) && !std::filesystem::is_directory(opts.state_dir, ec))
+    fail_at(opts.origin, "state_dir", "", opts.state_dir, "not a directory");
+  // Files read at start: each one missing is named now, before anything is created.
+  for (const auto& [key, path] : {std::pair{"scenario", &opts.scenario}, std::pair{"control_token_file", &opts.control_token_file}})
+    if (!path->empty()) check_readable_file(opts.origin, key, *path);
   if (!opts.control.empty()) {
     auto it = opts.origin.find("control");
     parse_listen_address(opts.control, it != opts.origin.end() ? it->second.where : "control", opts.allow_remote);
@@ -530,6 +598,7 @@ void finalize(Options& opts) {
     if (b.pty.empty() && b.tcp.empty() && b.rfc2217.empty())
       fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty, a tcp or an rfc2217 address");
     if (b.ids.empty()) fail_at(b.origin, "servos", bp, "[]", "a bus needs at least one servo");
+    if (!b.mjcf.empty()) check_readable_file(b.origin, "mjcf", b.mjcf, bp);
     // One entry per ID, in ID order; file entries refine the defaults.
     std::vector<ServoOptions> full;
     for (auto id : b.ids) {
@@ -543,6 +612,27 @@ void finalize(Options& opts) {
     }
     b.servos = std::move(full);
   }
+}
+
+std::string options_markdown() {
+  auto cell = [](std::string text) {  // a table cell: '|' escaped, '<' '>' as entities (not HTML tags)
+    std::string out;
+    for (char c : text) out += c == '|' ? "\\|" : c == '<' ? "&lt;" : c == '>' ? "&gt;" : std::string(1, c);
+    return out;
+  };
+  const Options defaults;
+  std::ostringstream os;
+  os << "| option | meaning | default |\n| --- | --- | --- |\n";
+  for (const auto& d : kOptions) {
+    if (d.place == Place::File) continue;
+    std::string name = cli_name(d) + (d.type_name.empty() ? "" : " " + std::string(d.type_name));
+    std::string help = std::string(d.help) + (d.help_tail ? d.help_tail() : "");
+    // A default taken from the built-in values is a value (code); a default_text is words ("off").
+    const std::string def = d.default_of ? "`" + d.default_of(defaults) + "`" : cell(std::string(d.default_text));
+    for (std::size_t at = name.find('|'); at != std::string::npos; at = name.find('|', at + 2)) name.insert(at, "\\");
+    os << "| `" << name << "` | " << cell(help) << " | " << def << " |\n";
+  }
+  return os.str();
 }
 
 CommandLine parse_command_line(int argc, const char* const* argv) {
@@ -567,6 +657,11 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
         ->default_str(d.default_of ? d.default_of(defaults) : std::string(d.default_text));
   }
 
+  if (const std::string bad = unknown_argument(argc, argv); !bad.empty()) {
+    std::cerr << "lss-emu: error: " << bad << "\n";
+    out.exit_code = 2;
+    return out;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -597,7 +692,7 @@ CommandLine parse_command_line(int argc, const char* const* argv) {
         o.buses.front().origin[std::string(d.key)] = in.origin();
       }
     }
-    if (o.list_commands || o.list_faults) return out;
+    if (o.print_version || o.list_options || o.list_commands || o.list_faults) return out;
     finalize(o);
   } catch (const ConfigError& e) {
     std::cerr << "lss-emu: error: " << e.what() << "\n";

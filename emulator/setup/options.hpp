@@ -90,6 +90,8 @@ struct Options {
   bool no_auth = false;                   ///< allow_remote without a token, explicitly
   std::string log_level = "info";
   std::string sniff_format = "json";      ///< "json" or "text" (every bus's sniff file)
+  bool print_version = false;             ///< --version: print "lss-emu <version>" and exit
+  bool list_options = false;              ///< --list-options: print the options table (Markdown) and exit
   bool list_commands = false;
   bool list_faults = false;               ///< --list-faults: print the fault-kind table and exit
   std::string write_mjcf;                 ///< --write-mjcf FILE: write the first bus's generated MJCF and exit
@@ -132,6 +134,9 @@ struct OptionKey {
 /// Every row of the options table, in table order (what reads the options
 /// from elsewhere, e.g. the record, checks itself against this).
 std::vector<OptionKey> option_keys();
+/// The command-line options as a Markdown table (option, meaning, default), from
+/// the one table of options: README.md's, spliced by scripts/update-readme-table.sh.
+std::string options_markdown();
 
 /// The outcome of parsing a command line.
 struct CommandLine {

@@ -45,6 +45,52 @@ class BadOptions(unittest.TestCase):
         self.assert_exit2(["--boot-delay", "-3"], "--boot-delay")
         self.assert_exit2(["--frobnicate"], "frobnicate")
 
+    def assert_exact(self, args, line, base=None):
+        """Exit 2, nothing on stdout, exactly `line` on stderr, and nothing created: no pty link."""
+        status, out, err = run_cli(*((self.base if base is None else base) + args))
+        self.assertEqual((status, out, err), (2, "", line + "\n"), "args %s" % args)
+        self.assertFalse(os.path.lexists(self.base[3]), "the pty link exists after the failure")
+
+    def test_messages_name_what_was_typed(self):
+        self.assert_exact(["--mjcf", "/nonexistent.xml"], "lss-emu: error: --mjcf = /nonexistent.xml: no such file")
+        bad_xml = self.config("<mujoco")
+        status, _, err = run_cli(*(self.base + ["--mjcf", bad_xml]))
+        self.assertEqual((status, len(err.splitlines())), (2, 1), err)
+        self.assertTrue(err.startswith("lss-emu: error: --mjcf = %s: " % bad_xml), err)
+        afile = self.config("")
+        self.assert_exact(["--state-dir", afile], "lss-emu: error: --state-dir = %s: not a directory" % afile,
+                          base=self.base[2:])
+        self.assert_exact(["--servo", "1"], "lss-emu: error: unknown option --servo (did you mean --servos?)")
+        self.assert_exact(["--boot-dealy", "1"], "lss-emu: error: unknown option --boot-dealy (did you mean --boot-delay?)")
+        self.assert_exact(["--frobnicate"], "lss-emu: error: unknown option --frobnicate (see --help)")
+        self.assert_exact(["1"], "lss-emu: error: unexpected argument 1 (options start with --; see --help)")
+        status, out, err = run_cli("ctl", "power", "sideways", "2")
+        self.assertEqual((status, out, len(err.splitlines())), (2, "", 1), err)
+        self.assertTrue(err.startswith("lss-emu ctl: error: ") and "sideways" in err, err)
+
+    def test_files_are_checked_before_anything_is_created(self):
+        """Scenario, token file and model errors come before the pty and before any log line."""
+        missing = os.path.join(self.tmp.name, "missing.toml")
+        self.assert_exact(["--scenario", missing], "lss-emu: error: --scenario = %s: no such file" % missing)
+        scenario = self.config('[[event]]\nat_s = 1\naction = "power"\nservo = 9\npower = "off"\n')
+        self.assert_exact(["--scenario", scenario],
+                          "lss-emu: error: %s: event 1 (line 1): field 'servo': no servo with ID 9 on bus 'bus0'"
+                          % scenario)
+        token = os.path.join(self.tmp.name, "token")
+        open(token, "w").close()
+        self.assert_exact(["--control", "127.0.0.1:0", "--control-token-file", token],
+                          "lss-emu: error: --control-token-file = %s: the file is empty" % token)
+        self.assert_exact(["--control", "127.0.0.1:0", "--control-token-file", missing],
+                          "lss-emu: error: --control-token-file = %s: no such file" % missing)
+
+    def test_version(self):
+        status, out, err = run_cli("--version")
+        self.assertEqual((status, err), (0, ""))
+        cmake = open(os.path.join(os.path.dirname(__file__), "..", "..", "CMakeLists.txt")).read()
+        import re
+        version = re.search(r"project\(lss-emu VERSION (\S+)", cmake).group(1)
+        self.assertEqual(out, "lss-emu %s\n" % version)
+
     def test_bad_config_files(self):
         self.assert_exit2(["--config", os.path.join(self.tmp.name, "missing.toml")], "missing.toml", "cannot read")
         self.assert_exit2(["--config", self.config("colour = 3\n")], "colour", "unknown key")
@@ -89,6 +135,13 @@ class BadOptions(unittest.TestCase):
         self.assertIn(begin, readme)
         section = readme.split(begin, 1)[1].split(end, 1)[0]
         self.assertEqual(section, out, "README command table is stale: run scripts/update-readme-table.sh")
+        # The README's options table is --list-options, made from the one table of options.
+        status, out, err = run_cli("--list-options")
+        self.assertEqual(status, 0, err)
+        for opt in ["--sniff FILE", "--sniff-format", "--trace FILE", "--trace-rate", "--record FILE", "--version"]:
+            self.assertIn("`" + opt, out)
+        section = readme.split("<!-- options:begin -->\n", 1)[1].split("<!-- options:end -->", 1)[0]
+        self.assertEqual(section, out, "README options table is stale: run scripts/update-readme-table.sh")
 
     def test_config_file_drives_the_bus(self):
         cfg = self.config('baud = 230400\ntiming = "fast"\n[[servo]]\nid = 7\nmodel = "LSS-HT1"\n'
