@@ -14,6 +14,7 @@ packages=(
   clang libclang-rt-14-dev
   python3-pytest python3-setuptools python3-venv python3-pip python3-wheel
   curl
+  dpkg-dev file             # cpack -G DEB: dpkg-shlibdeps computes Depends, file finds the ELF files
 )
 
 missing=()

@@ -43,5 +43,8 @@ def find_binary():
                 return p
             if os.path.isfile(os.path.join(root, "CMakeLists.txt")):
                 tried.append(p)
-    raise BinaryNotFound("%s not found: LSS_EMU is not set, it is not on PATH, and none of %s exists "
-                         "(build it: cmake --build build --target lss-emu)" % (NAME, ", ".join(tried) or "build/"))
+    where = ("no %s" % " or ".join(tried)) if tried else \
+        "no lss-emu source tree (with build/ or build-release/) above here"
+    raise BinaryNotFound("%s not found: LSS_EMU is not set, PATH has no %s, %s; install the .deb "
+                         "(or cmake --install build), or build it (cmake --build build --target lss-emu), "
+                         "or set LSS_EMU=/path/to/lss-emu" % (NAME, NAME, where))

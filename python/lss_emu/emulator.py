@@ -82,7 +82,8 @@ class Emulator(ControlClient):
     - ``extra_args``: more command-line arguments, as they are,
     - ``binary``: the executable (default: $LSS_EMU, PATH, the repository's build dirs),
     - ``workdir``: where the pty link, state and log go (default: a temporary directory,
-      removed after a clean stop and kept after a failure),
+      removed after a clean stop and after a failed start, whose error carries the log;
+      kept after a failure once started, or always with ``keep_workdir=True``),
     - ``ready_timeout``: seconds to wait for READY.
 
     Once started (``with Emulator(...) as emu:``) it is a ControlClient of its control API
@@ -91,7 +92,8 @@ class Emulator(ControlClient):
     """
 
     def __init__(self, servos=None, *, pty=True, tcp=True, control=True, rfc2217=False, state_dir=None,
-                 extra_args=(), binary=None, workdir=None, ready_timeout=20.0, env=None, **options):
+                 extra_args=(), binary=None, workdir=None, ready_timeout=20.0, env=None, keep_workdir=False,
+                 **options):
         super().__init__()
         self.options = dict(options) if servos is None else dict(servos=servos, **options)
         self._pty_arg = pty
@@ -102,7 +104,7 @@ class Emulator(ControlClient):
         self.extra_args = list(extra_args)
         self.binary = binary
         self.workdir = workdir
-        self._own_workdir = workdir is None
+        self._own_workdir = workdir is None and not keep_workdir
         self.ready_timeout = ready_timeout
         self.env = env
         self.proc = None
@@ -139,7 +141,6 @@ class Emulator(ControlClient):
         try:
             cmd = self.command()
         except Exception:
-            self._failed = True
             self._cleanup()
             raise
         self.log_path = os.path.join(self.workdir, "lss-emu.log")
@@ -177,7 +178,6 @@ class Emulator(ControlClient):
         return got["line"]
 
     def _start_failed(self, cmd, line):
-        self._failed = True
         try:
             status = self.proc.wait(0.5 if line is None else 5.0)
         except subprocess.TimeoutExpired:
@@ -187,18 +187,20 @@ class Emulator(ControlClient):
         else:
             self.returncode = status  # stop() has nothing left to do
         log = self.log()
-        self._cleanup()
+        self._cleanup()  # an own workdir goes: the error below carries what the log said
+        kept = "log kept at %s" % self.log_path if os.path.exists(self.log_path) else "its workdir removed; the log's end below"
         if status is None:
-            raise StartError("lss-emu said no READY within %.0f s (log kept at %s):\n%s"
-                             % (self.ready_timeout, self.log_path, daemon_error_line(log)))
+            raise StartError("lss-emu said no READY within %.0f s (%s):\n%s"
+                             % (self.ready_timeout, kept, daemon_error_line(log)))
         unknown = self._unknown_keywords(cmd[0])
         message = daemon_error_line(log)
         if unknown:
             raise UnknownOption("Emulator() got unknown keyword argument%s %s (lss-emu has no option %s): %s"
                                 % ("s" if len(unknown) > 1 else "", ", ".join(repr(k) for k in unknown),
                                    ", ".join("--" + k.replace("_", "-") for k in unknown), message))
-        raise StartError("lss-emu exited with status %s at start (log kept at %s): %s"
-                         % (status, self.log_path, message))
+        raise StartError("lss-emu exited with status %s at start%s: %s"
+                         % (status, " (log kept at %s)" % self.log_path if os.path.exists(self.log_path) else "",
+                            message))
 
     def _unknown_keywords(self, binary):
         try:

@@ -2,12 +2,16 @@
 every wrong use raising an exception that carries the daemon's own error line."""
 
 import os
+import shutil
 import signal
 import stat
+import subprocess
+import sys
 
 import pytest
 import serial
 
+import lss_emu
 from lss_emu import (BinaryNotFound, ControlClient, ControlError, Emulator, EmulatorError, StartError,
                      UnknownOption, find_binary)
 from lss_emu.emulator import option_args
@@ -69,6 +73,17 @@ def test_a_bad_value_raises_with_the_daemon_line():
     assert "lss-emu: error: --baud = 1234: unsupported baud" in str(e.value)
     assert not isinstance(e.value, TypeError)
     assert emu.stop() == 2  # nothing left to stop: no second error
+    assert not os.path.exists(emu.workdir), "a failed start leaves its temporary workdir behind"
+
+
+def test_a_failed_start_keeps_its_workdir_when_asked():
+    emu = Emulator(servos="1", baud=1234, keep_workdir=True)
+    with pytest.raises(StartError, match="log kept at"):
+        emu.start()
+    try:
+        assert "--baud = 1234" in open(os.path.join(emu.workdir, "lss-emu.log")).read()
+    finally:
+        shutil.rmtree(emu.workdir)
 
 
 def test_a_daemon_that_exits_at_start_raises_with_its_line(tmp_path):
@@ -76,7 +91,7 @@ def test_a_daemon_that_exits_at_start_raises_with_its_line(tmp_path):
     mjcf.write_text("<mujoco><worldbody><body>")
     with pytest.raises(StartError) as e:
         Emulator(servos="1", mjcf=str(mjcf)).start()
-    assert "lss-emu: error: mjcf = %s" % mjcf in str(e.value)
+    assert "lss-emu: error: --mjcf = %s" % mjcf in str(e.value)
 
 
 def test_a_missing_binary_says_where_it_looked(monkeypatch, tmp_path):
@@ -91,7 +106,7 @@ def test_a_missing_binary_says_where_it_looked(monkeypatch, tmp_path):
     if built:
         assert find_binary() == built[0]  # the repository's build dir, next to the package
     else:
-        with pytest.raises(BinaryNotFound, match="not on PATH"):
+        with pytest.raises(BinaryNotFound, match="PATH has no lss-emu"):
             find_binary()
     fake = tmp_path / "lss-emu"
     fake.write_text("#!/bin/sh\necho 'lss-emu: error: I am a fake' >&2\nexit 2\n")
@@ -99,6 +114,22 @@ def test_a_missing_binary_says_where_it_looked(monkeypatch, tmp_path):
     assert find_binary() == str(fake)  # PATH comes before the build dirs
     with pytest.raises(StartError, match="lss-emu: error: I am a fake"):
         Emulator(servos="1").start()
+
+
+def test_an_installed_copy_outside_the_repository_says_what_it_searched(tmp_path):
+    """The package away from any source tree, no LSS_EMU, nothing on PATH: one line naming
+    LSS_EMU, PATH and the build directories, and the ways to fix it."""
+    package = os.path.dirname(os.path.abspath(lss_emu.__file__))
+    shutil.copytree(package, tmp_path / "site" / "lss_emu", ignore=shutil.ignore_patterns("__pycache__"))
+    env = {"PYTHONPATH": str(tmp_path / "site"), "PATH": str(tmp_path), "PYTHONDONTWRITEBYTECODE": "1"}
+    p = subprocess.run([sys.executable, "-c", "import lss_emu\ntry:\n lss_emu.find_binary()\n"
+                        "except lss_emu.BinaryNotFound as e:\n print(e)"], env=env, cwd=tmp_path,
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+    lines = p.stdout.splitlines()
+    assert len(lines) == 1, p.stdout
+    for part in ("lss-emu not found", "LSS_EMU is not set", "PATH has no lss-emu", "build/ or build-release/",
+                 "install the .deb", "cmake --build build --target lss-emu", "set LSS_EMU="):
+        assert part in lines[0], lines[0]
 
 
 def test_a_bad_exit_raises_and_keeps_the_log():
