@@ -3,12 +3,14 @@
 
     scripts/plot-trace.py FILE.csv [--out DIR] [--servos 1,2] [--sniff FILE.jsonl]
 
-Each PNG (DIR/trace-<bus>-<id>.png) stacks, against virtual time: position and
-target, velocity, current, supply voltage, winding and case temperature; the
-status (Q, 0-10) is drawn as coloured bands behind every panel. With --sniff
-(the same run's `--sniff FILE`), the windows during which a fault was active on
-that servo (or the whole bus) are shaded and labelled. Needs Debian's
-python3-matplotlib (scripts/setup.sh installs it).
+Each PNG (DIR/trace-<bus>-<id>.png) stacks, against virtual time: the status
+(Q, 0-10) as a strip of coloured bands, then position and target, velocity,
+current, supply voltage, winding and case temperature. The legend below gives
+each status shown its colour swatch. With --sniff (the same run's `--sniff
+FILE`), the windows during which a fault was active on that servo (or the whole
+bus) are hatched across every panel (hatching only: the status colours stay as
+they are) and named in the legend. Needs Debian's python3-matplotlib
+(scripts/setup.sh installs it).
 """
 import argparse
 import csv
@@ -20,17 +22,24 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
 COLUMNS = ["t_us", "bus", "id", "status", "position_ddeg", "target_ddeg", "velocity_ddeg_s", "duty_pct",
            "current_ma", "voltage_mv", "winding_dc", "case_dc", "safe_reason"]
 
-# Q statuses (the protocol page, §23) and a colour for each band.
+# Q statuses (the protocol page, §23) and a colour for each band: greys at rest, greens in
+# motion, blue holding, oranges to red for trouble; no two alike, none white.
 STATUS = {
-    0: ("unknown", "#dddddd"), 1: ("limp", "#f0f0f0"), 2: ("free moving", "#e8f4ff"),
-    3: ("accelerating", "#d6f5d6"), 4: ("travelling", "#c2efc2"), 5: ("decelerating", "#d6f5d6"),
-    6: ("holding", "#ffffff"), 7: ("outside limits", "#fff0c0"), 8: ("stuck", "#ffd9a8"),
-    9: ("blocked", "#ffc0a0"), 10: ("safe mode", "#ff9c9c"),
+    0: ("unknown", "#9e9e9e"), 1: ("limp", "#d4d4d4"), 2: ("free moving", "#c6dbef"),
+    3: ("accelerating", "#b2df8a"), 4: ("travelling", "#33a02c"), 5: ("decelerating", "#78c679"),
+    6: ("holding", "#6baed6"), 7: ("outside limits", "#fdd0a2"), 8: ("stuck", "#fd8d3c"),
+    9: ("blocked", "#e6550d"), 10: ("safe mode", "#de2d26"),
 }
+FONT = 10  # every label, tick and legend (points): readable at the README's width
+# A fault's window: a faint violet wash with sparse hatching (no status band sits under the data
+# panels, so nothing mixes into a darker band; on the status strip only the hatching is drawn).
+FAULT_FILL = (0.45, 0.45, 1.0, 0.10)
+FAULT_HATCH = dict(facecolor="none", edgecolor="#8c8cc8", hatch="/", lw=0)
 
 
 def fail(msg):
@@ -112,28 +121,40 @@ def plot_servo(bus, sid, s, windows, out_dir):
         ("temperature (°C)", [("winding", [v / 10 for v in s["winding_dc"]], "-"),
                               ("case", [v / 10 for v in s["case_dc"]], "-")]),
     ]
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 9), dpi=80)
-    for ax, (label, lines) in zip(axes, panels):
-        status_bands(ax, t, s["status"])
+    mine = [w for w in windows if w[0] == bus and (w[1] is None or w[1] == sid)]
+    fig, axes = plt.subplots(len(panels) + 1, 1, sharex=True, figsize=(9, 11), dpi=80,
+                             gridspec_kw={"height_ratios": [0.35] + [1] * len(panels)})
+    strip = axes[0]
+    status_bands(strip, t, s["status"])
+    strip.set_yticks([])
+    strip.set_ylabel("status", fontsize=FONT, rotation=0, ha="right", va="center")
+    for ax, (label, lines) in zip(axes[1:], panels):
         for name, ys, style in lines:
-            ax.plot(t, [float("nan") if y is None else y for y in ys], style, label=name, lw=1.2)
-        for (wbus, wid, fid, kind, start, end) in windows:
-            if wbus == bus and (wid is None or wid == sid):
-                ax.axvspan(start, end if end is not None else t[-1], color="#7f7fff", alpha=0.18, zorder=1,
-                           hatch="//", lw=0)
-        ax.set_ylabel(label, fontsize=8)
-        ax.tick_params(labelsize=7)
+            ax.plot(t, [float("nan") if y is None else y for y in ys], style, label=name, lw=1.5)
+        ax.set_ylabel(label, fontsize=FONT)
+        ax.grid(True, color="#e4e4e4", lw=0.6)
         if len(lines) > 1:
-            ax.legend(fontsize=7, loc="upper left")
-    for (wbus, wid, fid, kind, start, end) in windows:
-        if wbus == bus and (wid is None or wid == sid):
-            axes[0].annotate("%s %s" % (fid, kind), (start, 1.0), xycoords=("data", "axes fraction"),
-                             fontsize=7, va="bottom")
-    shown = sorted(set(s["status"]))
-    axes[-1].set_xlabel("virtual time (s)    status bands: " +
-                        ", ".join("%d %s" % (k, STATUS.get(k, ("?",))[0]) for k in shown), fontsize=7)
-    fig.suptitle("%s servo %d" % (bus, sid), fontsize=10)
-    fig.tight_layout()
+            ax.legend(fontsize=FONT, loc="upper left")
+    for ax in axes:
+        ax.tick_params(labelsize=FONT)
+        for (_, _, fid, kind, start, end) in mine:
+            end = end if end is not None else t[-1]
+            if ax is not strip:
+                ax.axvspan(start, end, facecolor=FAULT_FILL, lw=0, zorder=0)
+            ax.axvspan(start, end, zorder=3 if ax is strip else 0.5, **FAULT_HATCH)
+    for (_, _, fid, kind, start, end) in mine:
+        strip.annotate("%s %s" % (fid, kind), (start, 1.0), xycoords=("data", "axes fraction"),
+                       fontsize=FONT, va="bottom")
+    axes[-1].set_xlabel("virtual time (s)", fontsize=FONT)
+    handles = [Patch(color=STATUS.get(k, ("?", "#eeeeee"))[1], label="%d %s" % (k, STATUS.get(k, ("?",))[0]))
+               for k in sorted(set(s["status"]))]
+    handles += [Patch(label="%s %s active" % (fid, kind), facecolor=FAULT_FILL, edgecolor=FAULT_HATCH["edgecolor"],
+                      hatch="//", lw=0) for (_, _, fid, kind, _, _) in mine]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=FONT, frameon=False,
+               title="status bands (Q)" + (" and fault windows" if mine else ""), title_fontsize=FONT)
+    fig.suptitle("%s servo %d" % (bus, sid), fontsize=FONT + 2)
+    rows = (len(handles) + 3) // 4
+    fig.tight_layout(rect=(0, 0.022 * (rows + 1) + 0.01, 1, 1))
     path = os.path.join(out_dir, "trace-%s-%d.png" % (bus, sid))
     fig.savefig(path)
     plt.close(fig)

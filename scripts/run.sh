@@ -5,5 +5,7 @@
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 "$top/scripts/setup.sh"
-LSS_BUILD_TARGET=lss-emu "$top/scripts/build.sh" "$top/build-release" Release -DLSS_BUILD_BENCH=OFF >/dev/null
+# The build's progress (cmake's own lines, one per step) goes to stderr, so stdout stays READY's.
+echo "run.sh: building $top/build-release/lss-emu (the first time takes minutes)" >&2
+LSS_BUILD_TARGET=lss-emu "$top/scripts/build.sh" "$top/build-release" Release -DLSS_BUILD_BENCH=OFF >&2
 exec "$top/build-release/lss-emu" "$@"
