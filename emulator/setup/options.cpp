@@ -598,7 +598,7 @@ void finalize(Options& opts) {
     if (b.pty.empty() && b.tcp.empty() && b.rfc2217.empty())
       fail_at(b.origin, "pty", bp, "\"\"", "this bus has no endpoint: give it a pty, a tcp or an rfc2217 address");
     if (b.ids.empty()) fail_at(b.origin, "servos", bp, "[]", "a bus needs at least one servo");
-    // (With --write-mjcf a given model is refused whether or not it exists: write_generated_mjcf says why.)
+    // (With --write-mjcf, writing the model reports a missing --mjcf itself, naming both options.)
     if (!b.mjcf.empty() && opts.write_mjcf.empty()) check_readable_file(b.origin, "mjcf", b.mjcf, bp);
     // One entry per ID, in ID order; file entries refine the defaults.
     std::vector<ServoOptions> full;
