@@ -74,6 +74,8 @@ constexpr RecordedOption kRecorded[] = {
     {"control_token_file", "control_token_file", ""},
     {"no_auth", "no_auth", ""},
     {"log_level", "log_level", ""},
+    {"version", "", "exits before any bus exists: never part of a recorded run"},
+    {"list_options", "", "exits before any bus exists: never part of a recorded run"},
     {"list_commands", "list_commands", ""},
     {"list_faults", "list_faults", ""},
     {"write_mjcf", "", "exits before any bus exists: never part of a recorded run"},
