@@ -5,6 +5,9 @@
 #include <exception>
 
 #include "emulator/control/actions.hpp"
+#include "emulator/control/query.hpp"
+#include "emulator/control/schema_json.hpp"
+#include "emulator/control/world_json.hpp"
 
 namespace lss::control {
 namespace {
@@ -37,26 +40,6 @@ std::optional<std::uint8_t> parse_servo_id(std::string_view s) {
   return static_cast<std::uint8_t>(v);
 }
 
-Json bus_json(ControlTarget& bus) {
-  Json j = {{"name", bus.name()}, {"baud", bus.baud()}, {"servo_count", bus.servo_count()},
-            {"counters", to_json(bus.counters())}, {"environment", to_json(bus.environment())},
-            {"fault_count", bus.faults().size()}};
-  if (auto rt = bus.real_time()) {
-    j["real_time"] = {{"wakeups", rt->wakeups},
-                      {"resyncs", rt->resyncs},
-                      {"lost_us", rt->lost_us},
-                      {"max_lag_us", rt->max_lag_us},
-                      {"late_ticks", rt->late_ticks},
-                      {"reply_bytes", rt->reply_bytes},
-                      {"reply_byte_late_us",
-                       {{"p50", rt->reply_byte_late_p50_us},
-                        {"p90", rt->reply_byte_late_p90_us},
-                        {"p99", rt->reply_byte_late_p99_us},
-                        {"max", rt->reply_byte_late_max_us}}}};
-  }
-  return j;
-}
-
 }  // namespace
 
 Api::Api(std::vector<ControlTarget*> targets, std::string version) : targets_(std::move(targets)), version_(std::move(version)) {}
@@ -64,6 +47,7 @@ Api::Api(std::vector<ControlTarget*> targets, std::string version) : targets_(st
 ApiResponse Api::handle(std::string_view method, std::string_view target, std::string_view body) {
   try {
     auto q = target.find_first_of("?#");
+    query_ = query_of(target);
     return route(method, target.substr(0, q), body);
   } catch (const RequestError& e) {
     return error(400, e.what());
@@ -127,7 +111,11 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
       if (method != "GET") return not_allowed("GET");
       bus.sync_now_us();
       Json list = Json::array();
-      for (const auto& s : bus.servos()) list.push_back(to_json(s));
+      if (query_param(query_, "brief").value_or("0") != "0") {
+        for (const auto& s : bus.servos_brief()) list.push_back(to_json(s, true));
+      } else {
+        for (const auto& s : bus.servos()) list.push_back(to_json(s));
+      }
       return {200, list, {}};
     }
     auto id = parse_servo_id(parts[first + 1]);
@@ -158,6 +146,31 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
       return {200, to_json(bus.servo(*slot)), {}};
     }
     return error(404, "no such endpoint");
+  }
+
+  if (what == "console" && n == 1) {
+    if (method != "POST") return not_allowed("POST");
+    const std::string line = parse_console_line(parse_body(body));
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(line.data());
+    bus.host_write(std::span<const std::uint8_t>(bytes, line.size()), bus.sync_now_us());
+    control_logger()->info("[{}] console: {} byte(s) onto the host line: {}", bus.name(), line.size(), escape_for_log(line));
+    return {200, Json{{"bytes", line.size()}}, {}};
+  }
+
+  if (what == "fault-kinds" && n == 1) {
+    if (method != "GET") return not_allowed("GET");
+    return {200, fault_kinds_json(bus.baud()), {}};
+  }
+
+  if (what == "schema" && n == 1) {
+    if (method != "GET") return not_allowed("GET");
+    return {200, schema_json(), {}};
+  }
+
+  if (what == "world" && (n == 1 || (n == 2 && parts[first + 1] == "poses"))) {
+    if (method != "GET") return not_allowed("GET");
+    const TimeUs now = bus.sync_now_us();
+    return {200, n == 1 ? world_json(bus, now) : poses_json(bus, now), {}};
   }
 
   if (what == "environment" && n == 1) {

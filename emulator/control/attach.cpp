@@ -1,6 +1,7 @@
 // The control plane's attach point in the daemon (declared in
 // emulator/daemon/app.hpp): binds the HTTP server at --control, loads and
-// schedules --scenario, adds "control" to the READY line, stops at shutdown.
+// schedules --scenario, adds "control" and "dashboard" to the READY line,
+// stops at shutdown.
 #include "emulator/daemon/app.hpp"
 
 #include <map>
@@ -10,8 +11,10 @@
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/api.hpp"
+#include "emulator/control/assets.hpp"
 #include "emulator/control/auth.hpp"
 #include "emulator/control/bus_target.hpp"
+#include "emulator/control/event_stream.hpp"
 #include "emulator/control/observe_routes.hpp"
 #include "emulator/control/scenario.hpp"
 #include "emulator/control/server.hpp"
@@ -46,6 +49,7 @@ struct Attached {
   std::unique_ptr<Api> api;
   std::unique_ptr<ControlServer> server;
   std::unique_ptr<ObserveRoutes> observe_routes;  ///< GET /metrics, GET /v1/sniff
+  std::unique_ptr<EventStreams> events;           ///< GET /v1/events (the dashboard's stream)
   std::unique_ptr<Scenario> scenario;
   std::unique_ptr<ScenarioTimer> timer;
   std::vector<std::unique_ptr<ExpiryLog>> expiry_logs;  ///< per bus
@@ -84,6 +88,7 @@ void attach(daemon::App& app) {
       r.reply_byte_late_max_us = late.max_us();
       return r;
     });
+    c->targets.back()->set_host_input([&app, i](std::span<const std::uint8_t> bytes) { app.host_input(i, bytes); });
     c->target_ptrs.push_back(c->targets.back().get());
   }
   const daemon::Options& opts = app.options();
@@ -101,11 +106,17 @@ void attach(daemon::App& app) {
     so.port = port;
     so.allow_remote = opts.allow_remote;
     if (!opts.control_token_file.empty()) so.token = read_token_file(opts.control_token_file);
+    so.static_files = find_static;  // the dashboard: GET / and /ui/...
     c->api = std::make_unique<Api>(c->target_ptrs);
     c->server = std::make_unique<ControlServer>(app.io(), *c->api, so);
     c->observe_routes = std::make_unique<ObserveRoutes>(app, *c->server);
+    std::vector<StreamBus> stream_buses;
+    for (std::size_t i = 0; i < app.bus_count(); ++i) stream_buses.push_back({c->target_ptrs[i], &app.sniffer(i)});
+    c->events = std::make_unique<EventStreams>(app.io(), std::move(stream_buses));
+    c->events->add_routes(*c->server);
     c->server->start();
     app.set_ready_field("control", c->server->url());
+    app.set_ready_field("dashboard", c->server->url() + "/");
     control_logger()->info("control API listening on {}", c->server->url());
   }
   if (c->timer) c->timer->start();
@@ -115,6 +126,7 @@ void attach(daemon::App& app) {
   app.on_shutdown([c] {
     c->expiry_logs.clear();
     if (c->observe_routes) c->observe_routes->stop();
+    if (c->events) c->events->stop();
     if (c->timer) c->timer->stop();
     if (c->server) c->server->stop();
   });

@@ -21,6 +21,23 @@ std::optional<RealTimeReport> BusTarget::real_time() const {
   return real_time_();
 }
 
+void BusTarget::host_write(std::span<const std::uint8_t> bytes, TimeUs now_us) {
+  if (host_input_) {
+    host_input_(bytes);
+    return;
+  }
+  bus_.host_write(bytes, now_us, bus_.config().baud);
+  bus_.advance_to(now_us);
+}
+
+const physics::WorldGeometry* BusTarget::world() const { return bus_.plant().world(); }
+
+physics::BodyPoses BusTarget::body_poses() const {
+  physics::BodyPoses out;
+  bus_.plant().body_poses(out);
+  return out;
+}
+
 ServoView BusTarget::servo(std::size_t slot) const {
   ServoView v;
   static_cast<servo::ServoSnapshot&>(v) = bus_.servo(slot).snapshot();
@@ -31,6 +48,16 @@ ServoView BusTarget::servo(std::size_t slot) const {
 std::vector<ServoView> BusTarget::servos() const {
   std::vector<ServoView> out;
   for (std::size_t i = 0; i < bus_.servo_count(); ++i) out.push_back(servo(i));
+  return out;
+}
+
+std::vector<ServoView> BusTarget::servos_brief() const {
+  std::vector<ServoView> out(bus_.servo_count());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    static_cast<servo::ServoReadout&>(out[i]) = bus_.servo(i).readout();
+    out[i].model = bus_.config().servos[i].model;
+    out[i].slot = i;
+  }
   return out;
 }
 

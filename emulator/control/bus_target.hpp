@@ -21,6 +21,7 @@ class BusTarget final : public ControlTarget {
   std::uint32_t baud() const override;
   bus::BusCounters counters() const override;
   std::vector<ServoView> servos() const override;
+  std::vector<ServoView> servos_brief() const override;
   std::size_t servo_count() const override;
   std::optional<std::size_t> slot_of(std::uint8_t id) const override;
   ServoView servo(std::size_t slot) const override;
@@ -33,6 +34,12 @@ class BusTarget final : public ControlTarget {
   std::size_t clear_faults(TimeUs now_us) override;
   std::vector<bus::ActiveFault> faults() const override;
   std::optional<RealTimeReport> real_time() const override;
+  void host_write(std::span<const std::uint8_t> bytes, TimeUs now_us) override;
+  /// Where host_write() goes (the daemon's driver, which also wakes for the
+  /// replies); unset: straight onto the bus at its baud (virtual-time tests).
+  void set_host_input(std::function<void(std::span<const std::uint8_t>)> input) { host_input_ = std::move(input); }
+  const physics::WorldGeometry* world() const override;
+  physics::BodyPoses body_poses() const override;
   /// Where real_time() comes from (the daemon's driver); unset: nullopt.
   void set_real_time_source(std::function<RealTimeReport()> source) { real_time_ = std::move(source); }
 
@@ -42,6 +49,7 @@ class BusTarget final : public ControlTarget {
   std::function<TimeUs()> sync_;
   std::function<void()> changed_;
   std::function<RealTimeReport()> real_time_;
+  std::function<void(std::span<const std::uint8_t>)> host_input_;
 };
 
 }  // namespace lss::control

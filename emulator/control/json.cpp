@@ -192,6 +192,30 @@ EnvironmentChange parse_environment(const Json& body, std::span<const std::strin
   return change;
 }
 
+std::string parse_console_line(const Json& body) {
+  require_object(body);
+  const Json* line = nullptr;
+  for (auto it = body.begin(); it != body.end(); ++it) {
+    if (it.key() == "line") line = &it.value();
+    else fail(it.key(), "unknown field (expected line)");
+  }
+  if (line == nullptr) fail("line", "is required (the LSS text to put on the bus, e.g. \"#1QD\")");
+  if (!line->is_string()) fail("line", "must be a string");
+  std::string text = line->get<std::string>();
+  if (text.empty()) fail("line", "is empty");
+  if (text.size() > kMaxConsoleLineBytes)
+    fail("line", "is " + std::to_string(text.size()) + " bytes; at most " + std::to_string(kMaxConsoleLineBytes));
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\r' || c == '\n') continue;
+    if (c < 0x20 || c > 0x7e)
+      fail("line", "byte " + std::to_string(i) + " is " + (c > 0x7e ? "not ASCII" : "a control character") +
+                       " (printable ASCII, \\r and \\n only)");
+  }
+  if (text.back() != '\r' && text.back() != '\n') text += '\r';
+  return text;
+}
+
 std::string_view power_state_name(servo::PowerState state) {
   switch (state) {
     case servo::PowerState::Off: return "off";
@@ -216,7 +240,7 @@ std::string_view power_action_name(PowerAction action) {
   return "?";
 }
 
-Json to_json(const ServoView& s) {
+Json to_json(const ServoView& s, bool brief) {
   Json j = {
       {"slot", s.slot},
       {"id", s.id},
@@ -233,10 +257,35 @@ Json to_json(const ServoView& s) {
       {"current_ma", s.current_ma},
       {"voltage_mv", s.voltage_mv},
       {"temperature_dc", s.temperature_dc},
+      {"winding_dc", s.winding_dc},
+      {"case_dc", s.case_dc},
       {"led", s.led},
-      {"session", s.session},  // the maps convert in one pass, key order kept
-      {"eeprom", s.eeprom},
+      {"blink", s.blink},
   };
+  if (!brief) {
+    j["session"] = s.session;  // the maps convert in one pass, key order kept
+    j["eeprom"] = s.eeprom;
+  }
+  return j;
+}
+
+Json bus_json(ControlTarget& bus) {
+  Json j = {{"name", bus.name()}, {"baud", bus.baud()}, {"servo_count", bus.servo_count()},
+            {"counters", to_json(bus.counters())}, {"environment", to_json(bus.environment())},
+            {"fault_count", bus.faults().size()}};
+  if (auto rt = bus.real_time()) {
+    j["real_time"] = {{"wakeups", rt->wakeups},
+                      {"resyncs", rt->resyncs},
+                      {"lost_us", rt->lost_us},
+                      {"max_lag_us", rt->max_lag_us},
+                      {"late_ticks", rt->late_ticks},
+                      {"reply_bytes", rt->reply_bytes},
+                      {"reply_byte_late_us",
+                       {{"p50", rt->reply_byte_late_p50_us},
+                        {"p90", rt->reply_byte_late_p90_us},
+                        {"p99", rt->reply_byte_late_p99_us},
+                        {"max", rt->reply_byte_late_max_us}}}};
+  }
   return j;
 }
 

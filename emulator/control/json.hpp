@@ -62,12 +62,21 @@ std::string field_message(std::string_view field, std::string_view reason);
 /// and bus::kAmbientDcRange. Throws RequestError.
 EnvironmentChange parse_environment(const Json& body, std::span<const std::string_view> extra_fields = {});
 
+/// The longest line POST /v1/console takes (the "\r" it may add not counted).
+inline constexpr std::size_t kMaxConsoleLineBytes = 256;
+/// {"line": "#1QD"}: printable ASCII (and \r, \n), 1..256 bytes; returns it
+/// with "\r" appended unless it ends in \r or \n. Throws RequestError.
+std::string parse_console_line(const Json& body);
+
 std::string_view power_action_name(PowerAction action);
 
-Json to_json(const ServoView& servo);
+/// A servo as GET /v1/servos/{id} shows it; `brief` leaves out "session" and "eeprom".
+Json to_json(const ServoView& servo, bool brief = false);
 Json to_json(const bus::ActiveFault& fault, TimeUs now_us);
 Json to_json(const bus::BusCounters& counters);
 Json to_json(const Environment& env);
+/// GET /v1/bus: name, baud, servo count, counters, environment, fault count, real-time figures.
+Json bus_json(ControlTarget& bus);
 
 /// Serialises for the wire; invalid UTF-8 from clients is replaced, never thrown on.
 std::string dump(const Json& j);

@@ -11,6 +11,8 @@
 #include <boost/asio/write.hpp>
 
 #include "emulator/control/actions.hpp"
+#include "emulator/control/query.hpp"
+#include "emulator/control/raw_http.hpp"
 #include "emulator/daemon/app.hpp"
 #include "emulator/observe/metrics.hpp"
 #include "emulator/observe/sniff_record.hpp"
@@ -19,44 +21,6 @@ namespace lss::control {
 
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
-
-namespace {
-
-/// Writes a whole response and closes the connection.
-void answer_and_close(tcp::socket socket, std::string response) {
-  auto sock = std::make_shared<tcp::socket>(std::move(socket));
-  auto text = std::make_shared<std::string>(std::move(response));
-  asio::async_write(*sock, asio::buffer(*text), [sock, text](const boost::system::error_code&, std::size_t) {
-    boost::system::error_code ignored;
-    sock->shutdown(tcp::socket::shutdown_both, ignored);
-    sock->close(ignored);
-  });
-}
-
-std::string http_response(unsigned status, std::string_view reason, std::string_view content_type,
-                          const std::string& body) {
-  return "HTTP/1.1 " + std::to_string(status) + " " + std::string(reason) + "\r\nServer: lss-emu\r\nContent-Type: " +
-         std::string(content_type) + "\r\nContent-Length: " + std::to_string(body.size()) +
-         "\r\nConnection: close\r\n\r\n" + body;
-}
-
-/// The value of `key` in the query string of `target` ("/v1/sniff?bus=bus1"), or empty.
-std::string query_value(std::string_view target, std::string_view key) {
-  const auto q = target.find('?');
-  if (q == std::string_view::npos) return {};
-  std::string_view rest = target.substr(q + 1);
-  while (!rest.empty()) {
-    const auto amp = rest.find('&');
-    const std::string_view pair = rest.substr(0, amp);
-    if (pair.substr(0, key.size()) == key && pair.size() > key.size() && pair[key.size()] == '=')
-      return std::string(pair.substr(key.size() + 1));
-    if (amp == std::string_view::npos) break;
-    rest.remove_prefix(amp + 1);
-  }
-  return {};
-}
-
-}  // namespace
 
 /// One GET /v1/sniff connection.
 class SniffListener : public std::enable_shared_from_this<SniffListener> {

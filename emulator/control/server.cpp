@@ -11,6 +11,7 @@
 #include <boost/asio/ip/address.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/http/span_body.hpp>
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/auth.hpp"
@@ -95,6 +96,7 @@ class Session : public std::enable_shared_from_this<Session> {
       return;
     }
     const auto& req = parser_->get();
+    if (serve_static(req)) return;
     const std::string& token = server_->options.token;
     const auto authorization = req[http::field::authorization];
     if (!token.empty() && !bearer_authorized(std::string_view(authorization.data(), authorization.size()), token)) {
@@ -113,6 +115,42 @@ class Session : public std::enable_shared_from_this<Session> {
     ApiResponse r = server_->api.handle(std::string_view(req.method_string().data(), req.method_string().size()),
                                         std::string_view(req.target().data(), req.target().size()), req.body());
     respond(r.status, r.body, r.allow, req.version(), req.keep_alive());
+  }
+
+  /// GET of "/" or "/ui/...": the embedded file (no token: assets carry no data), or 404.
+  template <class Request>
+  bool serve_static(const Request& req) {
+    const auto& lookup = server_->options.static_files;
+    const std::string_view target(req.target().data(), req.target().size());
+    const std::string_view path = target.substr(0, target.find_first_of("?#"));
+    if (!lookup || !is_static_path(path)) return false;
+    if (req.method() != http::verb::get) {
+      respond(405, Json{{"error", "method not allowed (allowed: GET)"}}, "GET", req.version(), req.keep_alive());
+      return true;
+    }
+    const std::optional<StaticFile> file = lookup(path);
+    if (!file) {
+      respond(404, Json{{"error", "no such file: " + escape_for_log(path)}}, {}, req.version(), req.keep_alive());
+      return true;
+    }
+    file_res_ = {};
+    file_res_.version(req.version());
+    file_res_.result(http::status::ok);
+    file_res_.set(http::field::server, "lss-emu");
+    file_res_.set(http::field::content_type, std::string(file->content_type));
+    file_res_.set(http::field::cache_control, "no-cache");
+    file_res_.keep_alive(req.keep_alive() && !server_->stopped);
+    file_res_.body() = http::span_body<const char>::value_type(file->body.data(), file->body.size());
+    file_res_.prepare_payload();
+    stream_.expires_after(std::chrono::milliseconds(server_->options.request_timeout_ms));
+    http::async_write(stream_, file_res_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec || !self->file_res_.keep_alive()) {
+        self->close();
+        return;
+      }
+      self->read();
+    });
+    return true;
   }
 
   void respond(unsigned status, const Json& body, const std::string& allow, unsigned version, bool keep_alive,
@@ -142,6 +180,7 @@ class Session : public std::enable_shared_from_this<Session> {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> res_;
+  http::response<http::span_body<const char>> file_res_;  ///< a static file: points into the embedded bytes
 };
 
 void ControlServer::Impl::accept() {

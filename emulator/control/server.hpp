@@ -15,6 +15,7 @@
 #include <boost/asio/ip/tcp.hpp>
 
 #include "emulator/control/api.hpp"
+#include "emulator/control/assets.hpp"
 
 namespace lss::control {
 
@@ -26,6 +27,9 @@ struct ServerOptions {
   std::size_t max_connections = 64;       ///< further connections are closed at once
   std::uint32_t request_timeout_ms = 30000;  ///< idle/slow clients are dropped after this
   std::string token;                      ///< non-empty: every request needs `Authorization: Bearer <token>` (else 401)
+  /// The static part of the URL space (GET / and /ui/..., see assets.hpp): served
+  /// without the token (no data), 404 when it returns nullopt. Unset: no static files.
+  std::function<std::optional<StaticFile>(std::string_view path)> static_files;
 };
 
 class Session;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "emulator/bus/bus.hpp"
 #include "emulator/bus/faults.hpp"
 #include "emulator/observe/real_time.hpp"
+#include "emulator/physics/world.hpp"
 #include "emulator/servo/servo.hpp"
 #include "emulator/time.hpp"
 
@@ -68,6 +70,8 @@ class ControlTarget {
 
   /// Every servo, in slot order.
   virtual std::vector<ServoView> servos() const = 0;
+  /// Every servo without its session and EEPROM maps (cheaper: the event stream).
+  virtual std::vector<ServoView> servos_brief() const { return servos(); }
   /// How many servo slots (cheap: no snapshots).
   virtual std::size_t servo_count() const { return servos().size(); }
   /// The slot of the servo answering to `id` now, or nullopt.
@@ -93,8 +97,17 @@ class ControlTarget {
   /// Active faults (expired ones are gone), in the order they were added.
   virtual std::vector<bus::ActiveFault> faults() const = 0;
 
+  /// Bytes onto the bus's host line as a host would write them at now_us
+  /// (POST /v1/console): the servos hear them, every endpoint gets the replies.
+  virtual void host_write(std::span<const std::uint8_t> bytes, TimeUs now_us) = 0;
+
   /// Real-time figures of the daemon's driver; nullopt in virtual time (tests).
   virtual std::optional<RealTimeReport> real_time() const { return std::nullopt; }
+
+  /// The bus's world: bodies and geoms (fixed), nullptr under kinematic physics.
+  virtual const physics::WorldGeometry* world() const { return nullptr; }
+  /// Every body's pose after the last physics step (waits for a step in flight).
+  virtual physics::BodyPoses body_poses() const { return {}; }
 };
 
 }  // namespace lss::control

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 
 #include <spdlog/logger.h>
@@ -44,6 +45,11 @@ class App {
   /// How the real-time driver of bus `index` keeps time (wake-ups, re-syncs,
   /// how late reply bytes left).
   virtual const DriverStats& driver_stats(std::size_t index) const = 0;
+
+  /// Bytes onto bus `index`'s host line as a host would write them, at the
+  /// bus's configured baud (POST /v1/console): the sniffer shows them as the
+  /// host's and the replies go to every endpoint.
+  virtual void host_input(std::size_t index, std::span<const std::uint8_t> bytes) = 0;
 
   /// The sniffer of bus `index` (subscribe to hear every frame and event; GET /v1/sniff).
   virtual observe::Sniffer& sniffer(std::size_t index) = 0;

@@ -20,6 +20,7 @@ add_library(lss_physics STATIC
   physics.cpp
   plant_edits.cpp
   threaded_plant.cpp
+  world.cpp
   write_mjcf.cpp)
 target_include_directories(lss_physics PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_physics PUBLIC lss_servo_models mujoco::mujoco Threads::Threads)

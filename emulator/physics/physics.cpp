@@ -244,6 +244,7 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
   // Constants that depend on armature (constraint regularisation) follow the edits above.
   mj_setConst(m_.get(), d_.get());
   mj_forward(m_.get(), d_.get());
+  world_ = describe_world(*m_);
   for (Slot& s : slots_) {
     s.reading.position_rad = d_->qpos[s.qpos_adr];
     s.reading.winding_temp_c = s.winding_c;

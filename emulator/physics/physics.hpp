@@ -84,6 +84,8 @@ class MujocoPlant final : public Plant {
   void set_external_torque_mnm(std::size_t joint, double torque_mnm) override;
   void set_blocked(std::size_t joint, bool blocked) override;
   void set_extra_heat_w(std::size_t joint, double watts) override;
+  const WorldGeometry* world() const override { return &world_; }
+  void body_poses(BodyPoses& out) const override;
 
   /// The servo model of a slot.
   const ServoModel& servo_model(std::size_t joint) const;
@@ -114,6 +116,12 @@ class MujocoPlant final : public Plant {
   double ambient_c_ = 25.0;
   double last_bus_current_a_ = 0.0;
   std::vector<Slot> slots_;
+  WorldGeometry world_;
 };
+
+/// The bodies and geoms of a compiled model (a mesh as its bounding box).
+WorldGeometry describe_world(const mjModel& m);
+/// Every body's pose in `d` (d.xpos, d.xquat: as of its last mj_step/mj_forward).
+void read_body_poses(const mjModel& m, const mjData& d, BodyPoses& out);
 
 }  // namespace lss::physics

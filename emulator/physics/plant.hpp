@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "emulator/physics/world.hpp"
 #include "emulator/time.hpp"
 
 namespace lss::physics {
@@ -62,6 +63,17 @@ class Plant {
   virtual void set_external_torque_mnm(std::size_t joint, double torque_mnm) = 0;
   virtual void set_blocked(std::size_t joint, bool blocked) = 0;
   virtual void set_extra_heat_w(std::size_t joint, double watts) = 0;
+
+  // The world as the dashboard draws it (GET /v1/world).
+  /// Bodies and geoms, fixed at construction (safe to read at any time), or
+  /// nullptr for a plant without a world (the kinematic plant).
+  virtual const WorldGeometry* world() const { return nullptr; }
+  /// Every body's pose after the last step. Call it where reading() may be
+  /// called (a ThreadedPlant waits for the step in flight first).
+  virtual void body_poses(BodyPoses& out) const {
+    out.t_us = 0;
+    out.poses.clear();
+  }
 };
 
 }  // namespace lss::physics

@@ -85,6 +85,11 @@ void ThreadedPlant::command(std::size_t joint, const DriveCommand& cmd) {
   inner_->command(joint, cmd);
 }
 
+void ThreadedPlant::body_poses(BodyPoses& out) const {
+  wait_idle();
+  inner_->body_poses(out);
+}
+
 const JointReading& ThreadedPlant::reading(std::size_t joint) const {
   wait_idle();
   return inner_->reading(joint);

@@ -63,6 +63,10 @@ class ThreadedPlant final : public Plant {
   void set_external_torque_mnm(std::size_t joint, double torque_mnm) override;
   void set_blocked(std::size_t joint, bool blocked) override;
   void set_extra_heat_w(std::size_t joint, double watts) override;
+  /// The wrapped plant's (fixed at construction: no wait).
+  const WorldGeometry* world() const override { return inner_->world(); }
+  /// Waits for the step in flight, like reading().
+  void body_poses(BodyPoses& out) const override;
 
   /// The wrapped plant, once no step is in flight (valid until the next step()).
   Plant& inner();

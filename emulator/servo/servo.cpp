@@ -91,8 +91,11 @@ ServoReadout Servo::Impl::readout() const {
   s.current_ma = round_i32(std::fabs(sensors.supply_current_a) * 1000.0);
   s.voltage_mv = round_i32(sensors.bus_voltage_v * 1000.0);
   s.temperature_dc = round_i32(sensors.case_temp_c * 10.0);
+  s.winding_dc = round_i32(sensors.winding_temp_c * 10.0);
+  s.case_dc = round_i32(sensors.case_temp_c * 10.0);
   s.led = session[param::kLed];
   s.led_blinking = led_blinking(last_now_us);
+  s.blink = session[param::kBlink];
   return s;
 }
 

@@ -56,8 +56,11 @@ struct ServoReadout {
   std::int32_t current_ma = 0;          ///< QC
   std::int32_t voltage_mv = 0;          ///< QV
   std::int32_t temperature_dc = 0;      ///< QT
+  std::int32_t winding_dc = 0;          ///< the plant's winding temperature (0.1 °C), not queryable
+  std::int32_t case_dc = 0;             ///< the plant's case temperature (0.1 °C), what QT reports
   std::int32_t led = 0;                 ///< session LED colour 0–7
   bool led_blinking = false;            ///< the CLB mask selects the present status (or safe mode)
+  std::int32_t blink = 0;               ///< session LED blinking mask (LB, 0-63)
 };
 
 /// Everything the control API shows about one servo (GET /v1/servos/{id}):

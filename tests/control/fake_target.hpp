@@ -30,6 +30,7 @@ class FakeTarget final : public ControlTarget {
   TimeUs now_us = 0;
   std::vector<std::string> log;  ///< "power 2 cycle @1000", "env supply=5200 @..", "add f1 @..", "remove f1 @.."
   bool refuse_next_fault = false;
+  std::string host_bytes;  ///< everything host_write() was given
   std::optional<RealTimeReport> real_time_report;  ///< what real_time() returns (nullopt: virtual time)
 
   std::string name() const override { return name_; }
@@ -54,6 +55,10 @@ class FakeTarget final : public ControlTarget {
   }
   void set_stored_mode(std::size_t slot, std::int32_t rc_mode, TimeUs t) override {
     log.push_back("mode " + std::to_string(slot) + " " + std::to_string(rc_mode) + " @" + std::to_string(t));
+  }
+  void host_write(std::span<const std::uint8_t> bytes, TimeUs t) override {
+    host_bytes.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    log.push_back("host " + std::to_string(bytes.size()) + " @" + std::to_string(t));
   }
   Environment environment() const override { return env_; }
   void set_environment(const EnvironmentChange& c, TimeUs t) override {

@@ -15,4 +15,4 @@ target_compile_definitions(physics_plant_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
 lss_add_unit_test(physics_servo_test SOURCES servo_physics_test.cpp LIBS lss_servo lss_physics)
 target_compile_definitions(physics_servo_test PRIVATE ${LSS_PHYSICS_TEST_DEFS})
 
-lss_add_unit_test(physics_threaded_plant_test SOURCES threaded_plant_test.cpp LIBS lss_physics)
+lss_add_unit_test(physics_threaded_plant_test SOURCES threaded_plant_test.cpp world_test.cpp LIBS lss_physics)
