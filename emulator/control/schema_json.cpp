@@ -2,7 +2,7 @@
 #include "emulator/control/schema_json.hpp"
 
 #include "emulator/bus/faults.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 #include "protocol/vocabulary.hpp"
 
 namespace lss::control {

@@ -1,7 +1,7 @@
 // The tables the dashboard builds its forms and labels from, as JSON, each
 // generated from its one table: GET /v1/fault-kinds (bus/faults.cpp kKinds)
 // and GET /v1/schema (Q statuses, Q1 safe-mode reasons and LED colours from
-// protocol/vocabulary.hpp, parameters from protocol/parameters.hpp kParams).
+// protocol/vocabulary.hpp, parameters from protocol/parameter_table.hpp kParams).
 #pragma once
 
 #include <cstdint>

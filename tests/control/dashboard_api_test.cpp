@@ -14,7 +14,7 @@
 #include "emulator/control/bus_target.hpp"
 #include "emulator/physics/physics.hpp"
 #include "emulator/servo/eeprom.hpp"
-#include "protocol/parameters.hpp"
+#include "protocol/parameter_table.hpp"
 
 namespace lss::control {
 namespace {
