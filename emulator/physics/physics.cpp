@@ -74,8 +74,13 @@ std::string generate_bus_mjcf(const std::vector<PlantJoint>& joints, const Servo
       << "\" armature=\"" << exact(edit.armature_kg_m2) << "\" damping=\"" << exact(edit.damping_nm_s_rad)
       << "\" frictionloss=\"" << exact(edit.frictionloss_nm) << "\"/>\n"
       << "      <inertial pos=\"0 0 0\" mass=\"" << fmt(bus.horn_mass_kg) << "\" diaginertia=\"" << diag << "\"/>\n"
-      << "      <geom type=\"cylinder\" size=\"0.012 0.002\" zaxis=\"" << (load.gravity ? "0 1 0" : "0 0 1")
-      << "\"/>\n";
+      << "      <geom name=\"horn_" << id << "\" type=\"cylinder\" size=\"0.012 0.002\" zaxis=\""
+      << (load.gravity ? "0 1 0" : "0 0 1") << "\" rgba=\"0.25 0.25 0.28 1\"/>\n"
+      // A pointer on the horn's face along the arm (0 rad), so a view of the world shows it turn.
+      // The body's <inertial> gives its mass: geoms add none, and contacts are off.
+      << "      <geom name=\"pointer_" << id << "\" type=\"box\" size=\""
+      << (load.gravity ? "0.009 0.001 0.002\" pos=\"0.008 0.003 0" : "0.009 0.002 0.001\" pos=\"0.008 0 0.003")
+      << "\" rgba=\"0.95 0.55 0.1 1\"/>\n";
     if (load.mass_kg > 0.0) {
       x << "      <body name=\"load_" << id << "\" pos=\"" << fmt(load.arm_m) << " 0 0\">\n"
         << "        <inertial pos=\"0 0 0\" mass=\"" << fmt(load.mass_kg) << "\" diaginertia=\"1e-7 1e-7 1e-7\"/>\n"
