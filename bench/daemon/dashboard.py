@@ -8,7 +8,7 @@ than 500 us after their wire time (p99 <= 500 us means at most 1 %), physics tic
 daemon's CPU. The daemon is pinned to one CPU, the host loop and the reader to another (bench_daemon.pin).
 Then 251 servos with a state stream at 10 Hz: how many events arrive in a few seconds.
 
-  /usr/bin/python3 bench/daemon/dashboard.py --build build [--quick]
+  /usr/bin/python3 bench/daemon/dashboard.py --build build [--quick] [--fifo 10]
 """
 
 import argparse
@@ -50,6 +50,18 @@ while True:
 """
 
 
+def fifo(pid, priority):
+    """SCHED_FIFO at `priority` for every thread of `pid` (0: leaves them as they are). On a machine
+    loaded by other work the figures then measure the daemon, not the other jobs' share of the CPUs."""
+    if not priority:
+        return
+    for tid in os.listdir("/proc/%d/task" % pid):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+        except OSError:
+            pass
+
+
 def metrics(url):
     with urllib.request.urlopen(url + "/metrics", timeout=10) as r:
         text = r.read().decode()
@@ -80,10 +92,15 @@ class HostLoop(threading.Thread):
             i += 1
 
 
-def start_reader(url, query, cpu):
+def start_reader(url, query, cpu, priority=0):
     host, port = url[len("http://"):].rsplit(":", 1)
+
+    def setup():
+        pin(os.getpid(), cpu)
+        fifo(os.getpid(), priority)
+
     return subprocess.Popen([sys.executable, "-c", READER, host, port, query], stdout=subprocess.PIPE,
-                            universal_newlines=True, preexec_fn=lambda: pin(os.getpid(), cpu))
+                            universal_newlines=True, preexec_fn=setup)
 
 
 def stop_reader(p):
@@ -109,6 +126,8 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--windows", type=int, default=0, help="windows of each kind (default 6, --quick 3)")
     ap.add_argument("--seconds", type=float, default=0, help="seconds per window (default 4, --quick 2)")
+    ap.add_argument("--fifo", type=int, default=0,
+                    help="run the daemon, the host loop and the reader at this SCHED_FIFO priority (0: off)")
     a = ap.parse_args()
     binary = os.path.join(a.build, "lss-emu")
     windows = a.windows or (3 if a.quick else 6)
@@ -119,6 +138,8 @@ def main():
 
     emu = Emu(binary, "--servos", "1-18", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0")
     pin(emu.proc.pid, daemon_cpu)
+    fifo(emu.proc.pid, a.fifo)
+    fifo(os.getpid(), a.fifo)  # the host loop's thread, started below, inherits it
     port = open_port(emu.pty, 921600)
     wait_answer(port, b"#18QID\r")
     port.close()
@@ -131,7 +152,7 @@ def main():
     events = []
     for i in range(windows):
         rows["without"].append(window(emu, seconds))
-        reader = start_reader(emu.ready["control"], "state_hz=20&world_hz=20&sniff=1", client_cpu)
+        reader = start_reader(emu.ready["control"], "state_hz=20&world_hz=20&sniff=1", client_cpu, a.fifo)
         time.sleep(0.3)
         rows["with"].append(window(emu, seconds))
         events.append(stop_reader(reader))
@@ -151,7 +172,8 @@ def main():
     extra = [w["cpu"] - wo["cpu"] for w, wo in zip(rows["with"], rows["without"])]
     per_s = {k: sum(e.get(k, 0) for e in events) / (windows * (seconds + 0.3)) for k in ("state", "world", "sniff")}
     print("dashboard: 18 servos at 921600, MuJoCo, full-speed host loop (%d round trips), %d x %.0f s windows each,"
-          " daemon on CPU %s, host loop and reader on CPU %s" % (round_trips, windows, seconds, daemon_cpu, client_cpu))
+          " daemon on CPU %s, host loop and reader on CPU %s, SCHED_FIFO %s" % (
+              round_trips, windows, seconds, daemon_cpu, client_cpu, a.fifo or "off"))
     print("dashboard:   without streams: daemon %.1f %% of a core; reply bytes > 500 us late: %d of %d (%.3f %%);"
           " late physics ticks %d" % (cpu0 * 100, over0, bytes0, 100.0 * over0 / max(bytes0, 1), late0))
     print("dashboard:   with streams (state 20 Hz, world 20 Hz, sniff): daemon %.1f %% of a core; reply bytes > 500 us"
@@ -166,9 +188,10 @@ def main():
     # 251 servos: the table's stream at 10 Hz keeps up.
     emu = Emu(binary, "--servos", "0-250", "--boot-delay", "0.3", "--control", "127.0.0.1:0")
     pin(emu.proc.pid, daemon_cpu)
+    fifo(emu.proc.pid, a.fifo)
     time.sleep(1.0)
     span = 3.0 if a.quick else 6.0
-    reader = start_reader(emu.ready["control"], "state_hz=10", client_cpu)
+    reader = start_reader(emu.ready["control"], "state_hz=10", client_cpu, a.fifo)
     c0, w0 = proc_cpu_s(emu.proc.pid), time.monotonic()
     time.sleep(span)
     c1, w1 = proc_cpu_s(emu.proc.pid), time.monotonic()

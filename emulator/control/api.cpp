@@ -47,7 +47,7 @@ Api::Api(std::vector<ControlTarget*> targets, std::string version) : targets_(st
 ApiResponse Api::handle(std::string_view method, std::string_view target, std::string_view body) {
   try {
     auto q = target.find_first_of("?#");
-    query_ = query_of(target);
+    target_ = target;
     return route(method, target.substr(0, q), body);
   } catch (const RequestError& e) {
     return error(400, e.what());
@@ -111,7 +111,7 @@ ApiResponse Api::route_bus(ControlTarget& bus, std::string_view method, const st
       if (method != "GET") return not_allowed("GET");
       bus.sync_now_us();
       Json list = Json::array();
-      if (query_param(query_, "brief").value_or("0") != "0") {
+      if (query_param(target_, "brief").value_or("0") != "0") {
         for (const auto& s : bus.servos_brief()) list.push_back(to_json(s, true));
       } else {
         for (const auto& s : bus.servos()) list.push_back(to_json(s));

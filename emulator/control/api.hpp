@@ -36,7 +36,7 @@ class Api {
                         std::size_t first, std::string_view body);
 
   std::vector<ControlTarget*> targets_;
-  std::string_view query_;  ///< of the request being handled ("brief=1"); valid during handle()
+  std::string_view target_;  ///< the request being handled, with its query ("/v1/servos?brief=1"); valid during handle()
   std::string version_;
 };
 

@@ -139,7 +139,9 @@ TEST(DashboardApi, FaultKindsAreTheTable) {
       const std::uint32_t baud = rig.bus->config().baud;
       const bus::FaultLimits lim = bus::fault_param_limits(fp, baud);
       EXPECT_DOUBLE_EQ(jp["max"].get<double>(), lim.max) << fp.name;
-      if (fp.max_is_line_capacity) EXPECT_DOUBLE_EQ(jp["max"].get<double>(), baud / 10);
+      if (fp.max_is_line_capacity) {
+        EXPECT_DOUBLE_EQ(jp["max"].get<double>(), baud / 10);
+      }
     }
   }
   const Json* heat = nullptr;

@@ -91,7 +91,7 @@ class ControlApi(unittest.TestCase):
         self.assertEqual(self.d.http("PUT", "/v1/faults", {})[0], 405)
         self.assertEqual(self.d.http("POST", "/v1/servos", {})[0], 405)
         self.assertEqual(self.d.get("/v1/nothing")[0], 404)
-        self.assertEqual(self.d.get("/")[0], 404)
+        self.assertEqual(self.d.get("/nothing")[0], 404)  # GET / is the dashboard (test_control_world.py)
 
     def test_oversized_and_garbage_requests_do_not_hurt(self):
         status, _ = self.d.http("POST", "/v1/faults", raw=b" " * (200 * 1024))

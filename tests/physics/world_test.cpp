@@ -79,15 +79,25 @@ TEST(World, BodiesAndGeomsAsTheModelDescribesThem) {
   EXPECT_DOUBLE_EQ(geom(*w, "rod").size[1], 0.2);
   EXPECT_EQ(geom(*w, "can").type, "cylinder");
   EXPECT_EQ(geom(*w, "egg").type, "ellipsoid");
-  // The mesh: its bounding box (MuJoCo recentres a mesh on its centroid, so only the extents are fixed).
+  // The mesh: a box in the geom's frame (MuJoCo moves a mesh to its centroid and principal axes)
+  // that holds every vertex given in the MJCF, each face touched by one.
   const WorldGeom& wedge = geom(*w, "wedge");
   EXPECT_EQ(wedge.type, "mesh");
-  const double extents[3] = {wedge.size[0], wedge.size[1], wedge.size[2]};
-  double sorted[3] = {extents[0], extents[1], extents[2]};
-  std::sort(sorted, sorted + 3);
-  EXPECT_NEAR(sorted[0], 0.05, 1e-6);
-  EXPECT_NEAR(sorted[1], 0.1, 1e-6);
-  EXPECT_NEAR(sorted[2], 0.2, 1e-6);
+  const double verts[4][3] = {{0, 0, 0}, {0.2, 0, 0}, {0, 0.1, 0}, {0, 0, 0.4}};
+  double reach[3] = {0, 0, 0};
+  for (const auto& v : verts) {
+    // u = conj(q) * (v - pos) * q: the vertex in the box's frame.
+    const double d[3] = {v[0] - wedge.pos[0], v[1] - wedge.pos[1], v[2] - wedge.pos[2]};
+    const double qw = wedge.quat[0], qx = -wedge.quat[1], qy = -wedge.quat[2], qz = -wedge.quat[3];
+    const double tx = 2 * (qy * d[2] - qz * d[1]), ty = 2 * (qz * d[0] - qx * d[2]), tz = 2 * (qx * d[1] - qy * d[0]);
+    const double u[3] = {d[0] + qw * tx + (qy * tz - qz * ty), d[1] + qw * ty + (qz * tx - qx * tz),
+                         d[2] + qw * tz + (qx * ty - qy * tx)};
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LE(std::abs(u[k]), wedge.size[k] + 1e-6) << "vertex outside the box on axis " << k;
+      reach[k] = std::max(reach[k], std::abs(u[k]));
+    }
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(reach[k], wedge.size[k], 1e-6) << "the box is not tight on axis " << k;
 }
 
 TEST(World, PosesFollowTheJoint) {
