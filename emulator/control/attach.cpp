@@ -88,7 +88,7 @@ void attach(daemon::App& app) {
       r.reply_byte_late_max_us = late.max_us();
       return r;
     });
-    c->targets.back()->set_host_input([&app, i](std::span<const std::uint8_t> bytes) { app.host_input(i, bytes); });
+    c->targets.back()->set_host_input([&app, i](std::span<const std::uint8_t> bytes) { app.host_write(i, bytes); });
     c->target_ptrs.push_back(c->targets.back().get());
   }
   const daemon::Options& opts = app.options();

@@ -73,7 +73,7 @@ Json schema_json() {
                       {"unit", p.units},
                       {"doc", p.summary},
                       {"session", p.session},
-                      {"eeprom", true}});
+                      {"eeprom", p.stored}});
   }
   return Json{{"statuses", named(protocol::kStatusNames)},
               {"safe_mode_reasons", named(protocol::kSafeModeReasons)},

@@ -49,7 +49,7 @@ class App {
   /// Bytes onto bus `index`'s host line as a host would write them, at the
   /// bus's configured baud (POST /v1/console): the sniffer shows them as the
   /// host's and the replies go to every endpoint.
-  virtual void host_input(std::size_t index, std::span<const std::uint8_t> bytes) = 0;
+  virtual void host_write(std::size_t index, std::span<const std::uint8_t> bytes) = 0;
 
   /// The sniffer of bus `index` (subscribe to hear every frame and event; GET /v1/sniff).
   virtual observe::Sniffer& sniffer(std::size_t index) = 0;

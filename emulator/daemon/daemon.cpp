@@ -138,9 +138,9 @@ class Daemon final : public App {
   void bus_changed(std::size_t index) override { buses_.at(index)->driver->reschedule(); }
   const DriverStats& driver_stats(std::size_t index) const override { return buses_.at(index)->driver->stats(); }
   observe::Sniffer& sniffer(std::size_t index) override { return *buses_.at(index)->sniffer; }
-  void host_input(std::size_t index, std::span<const std::uint8_t> bytes) override {
+  void host_write(std::size_t index, std::span<const std::uint8_t> bytes) override {
     BusRuntime& b = *buses_.at(index);
-    b.driver->host_input(bytes, b.options.baud);
+    host_input(b, bytes, b.options.baud);
   }
   void set_ready_field(const std::string& key, const std::string& value) override { ready_extra_[key] = value; }
   void on_shutdown(std::function<void()> fn) override { shutdown_hooks_.push_back(std::move(fn)); }

@@ -167,6 +167,7 @@ TEST(DashboardApi, SchemaNamesTheNumbers) {
   for (std::size_t i = 0; i < protocol::kParamCount; ++i) {
     EXPECT_EQ(s["parameters"][i]["key"], protocol::kParams[i].key);
     EXPECT_EQ(s["parameters"][i]["session"], protocol::kParams[i].session);
+    EXPECT_EQ(s["parameters"][i]["eeprom"], protocol::kParams[i].stored);
   }
   EXPECT_EQ(s["modes"], Json::parse(R"(["serial", "rc_position", "rc_wheel"])"));
 }
