@@ -43,6 +43,10 @@ foreach(t emulator control plugin install readme)
 endforeach()
 add_test(NAME example_host_test COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/host-test)
 set_tests_properties(example_host_test PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
+# The hexapod walker (examples/hexapod/): a 30 s walk at 60 Hz in real time, about a minute;
+# alone on the machine, as its reads and its walk keep the wall clock.
+add_test(NAME example_hexapod COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/hexapod)
+set_tests_properties(example_hexapod PROPERTIES LABELS e2e TIMEOUT 240 RUN_SERIAL TRUE ENVIRONMENT "${LSS_PYTEST_ENV}")
 # RFC 2217 through pyserial's own client (rfc2217://), written with the package's fixtures.
 add_test(NAME e2e_rfc2217 COMMAND ${LSS_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/test_rfc2217.py)
 set_tests_properties(e2e_rfc2217 PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
