@@ -15,7 +15,7 @@ packages=(
   python3-pytest python3-setuptools python3-venv python3-pip python3-wheel
   curl
   dpkg-dev file             # cpack -G DEB: dpkg-shlibdeps computes Depends, file finds the ELF files
-  libjs-three libjs-chart.js libjs-dygraphs chromium chromium-driver python3-selenium
+  libjs-three libjs-chart.js libjs-dygraphs chromium chromium-driver python3-selenium python3-pil   # the dashboard page (embedded) and its browser tests
 )
 
 missing=()

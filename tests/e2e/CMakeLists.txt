@@ -50,3 +50,8 @@ set_tests_properties(example_hexapod PROPERTIES LABELS e2e TIMEOUT 240 RUN_SERIA
 # RFC 2217 through pyserial's own client (rfc2217://), written with the package's fixtures.
 add_test(NAME e2e_rfc2217 COMMAND ${LSS_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/test_rfc2217.py)
 set_tests_properties(e2e_rfc2217 PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
+# The dashboard in headless Chromium (Debian's chromium, chromium-driver, python3-selenium):
+# label "browser" too, so `ctest -L browser` runs it alone. The browser is heavy: serial.
+add_test(NAME e2e_dashboard COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_dashboard.py -v)
+set_tests_properties(e2e_dashboard PROPERTIES LABELS "e2e;browser" RUN_SERIAL TRUE TIMEOUT 240
+                     ENVIRONMENT "${LSS_E2E_ENV}")
