@@ -58,6 +58,10 @@ def test_the_readme_control_blocks_do_what_their_comments_say(lss_emu_factory):
         if "/v1/sniff" in line:
             assert status == 124 and all(json.loads(l) for l in out.splitlines()), (line, out)
             continue
+        if "/v1/events" in line:  # Server-Sent Events until the timeout: every data line is JSON
+            data = [l[len("data: "):] for l in out.splitlines() if l.startswith("data: ")]
+            assert status == 124 and "event: state" in out and all(json.loads(d) is not None for d in data), (line, out)
+            continue
         assert status == 0 and '"error"' not in out, (line, out)
         if "/metrics" in line:
             assert out.strip() == comment_of(line), (line, out)  # the comment shows what it prints

@@ -49,8 +49,10 @@ TEST(RecordOptions, EveryRecordedOptionIsWrittenAndNothingElse) {
         << "option \"" << k.key << "\" is recorded as \"" << r->member << "\", which the header does not hold";
     (k.bus ? bus_members : top_members).insert(std::string(r->member));
   }
-  for (const auto& [member, value] : j.items())
-    if (member != "buses") EXPECT_EQ(top_members.count(member), 1u) << "header member \"" << member << "\" is no option's";
+  for (const auto& [member, value] : j.items()) {
+    if (member == "buses") continue;
+    EXPECT_EQ(top_members.count(member), 1u) << "header member \"" << member << "\" is no option's";
+  }
   for (const auto& [member, value] : bus.items())
     EXPECT_EQ(bus_members.count(member), 1u) << "bus member \"" << member << "\" is no option's";
 }
