@@ -11,6 +11,7 @@
 #include "emulator/control/server.hpp"
 #include "tests/control/fake_target.hpp"
 #include "tests/control/http_client.hpp"
+#include "tests/control/server_fixture.hpp"
 
 namespace lss::control {
 namespace {
@@ -70,26 +71,15 @@ TEST(Assets, EveryPageFileIsServedUnderUi) {
   EXPECT_FALSE(is_static_path("/v1/health"));
 }
 
-struct AssetServerTest : ::testing::Test {
-  boost::asio::io_context io;
+struct AssetServerTest : testing::ServerFixture {
   FakeTarget bus{"bus0", {1}};
   Api api{{&bus}};
-  std::unique_ptr<ControlServer> server;
-  std::thread thread;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work{io.get_executor()};
 
   void SetUp() override {
     ServerOptions opts;
     opts.token = "sekrit";
     opts.static_files = find_static;
-    server = std::make_unique<ControlServer>(io, api, opts);
-    server->start();
-    thread = std::thread([this] { io.run(); });
-  }
-  void TearDown() override {
-    boost::asio::post(io, [this] { server->stop(); });
-    work.reset();
-    thread.join();
+    start_server(api, opts);
   }
 };
 

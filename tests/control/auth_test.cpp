@@ -11,6 +11,7 @@
 #include "emulator/control/auth.hpp"
 #include "emulator/control/server.hpp"
 #include "tests/control/fake_target.hpp"
+#include "tests/control/server_fixture.hpp"
 
 namespace lss::control {
 namespace {
@@ -52,25 +53,14 @@ TEST(Auth, TokenFileIsOneLineOfPrintableText) {
   EXPECT_THROW(read_token_file("/nonexistent/lss-token"), std::runtime_error);
 }
 
-struct AuthServerTest : ::testing::Test {
-  boost::asio::io_context io;
+struct AuthServerTest : testing::ServerFixture {
   testing::FakeTarget bus{"bus0", {1, 2}};
   Api api{{&bus}};
-  std::unique_ptr<ControlServer> server;
-  std::thread thread;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work{io.get_executor()};
 
   void SetUp() override {
     ServerOptions opts;
     opts.token = "tok-0123456789";
-    server = std::make_unique<ControlServer>(io, api, opts);
-    server->start();
-    thread = std::thread([this] { io.run(); });
-  }
-  void TearDown() override {
-    boost::asio::post(io, [this] { server->stop(); });
-    work.reset();
-    thread.join();
+    start_server(api, opts);
   }
   // One request with an optional Authorization header; the whole reply.
   std::string get(const std::string& path, const std::string& authorization) {

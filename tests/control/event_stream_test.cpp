@@ -12,6 +12,7 @@
 #include "emulator/control/event_stream.hpp"
 #include "emulator/control/server.hpp"
 #include "tests/control/fake_target.hpp"
+#include "tests/control/server_fixture.hpp"
 #include "tests/control/http_client.hpp"
 
 namespace lss::control {
@@ -20,32 +21,18 @@ namespace {
 using testing::FakeTarget;
 using testing::raw_exchange;
 
-struct EventStreamTest : ::testing::Test {
-  boost::asio::io_context io;
+struct EventStreamTest : testing::ServerFixture {
   FakeTarget bus{"bus0", {1, 2}};
   FakeTarget other{"arm", {7}};
   Api api{{&bus, &other}};
-  std::unique_ptr<ControlServer> server;
   std::unique_ptr<EventStreams> streams;
-  std::thread thread;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work{io.get_executor()};
 
   void start(EventStreamLimits limits = {}, std::string token = {}) {
     ServerOptions opts;
     opts.token = std::move(token);
-    server = std::make_unique<ControlServer>(io, api, opts);
     streams = std::make_unique<EventStreams>(io, std::vector<StreamBus>{{&bus, nullptr}, {&other, nullptr}}, limits);
-    streams->add_routes(*server);
-    server->start();
-    thread = std::thread([this] { io.run(); });
-  }
-  void TearDown() override {
-    boost::asio::post(io, [this] {
-      streams->stop();
-      server->stop();
-    });
-    work.reset();
-    thread.join();
+    before_stop = [this] { streams->stop(); };
+    start_server(api, opts, [this](ControlServer& s) { streams->add_routes(s); });
   }
   std::string get(const std::string& path, const std::string& until, const std::string& token = {}) {
     std::string req = "GET " + path + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n";

@@ -10,6 +10,8 @@
 #include "emulator/control/ctl.hpp"
 #include "emulator/control/server.hpp"
 #include "tests/control/fake_target.hpp"
+#include "tests/control/http_client.hpp"
+#include "tests/control/server_fixture.hpp"
 
 namespace lss::control {
 namespace {
@@ -17,45 +19,20 @@ namespace {
 using testing::FakeTarget;
 using boost::asio::ip::tcp;
 
-struct ServerTest : ::testing::Test {
-  boost::asio::io_context io;
+struct ServerTest : testing::ServerFixture {
   FakeTarget bus{"bus0", {1, 2, 3}};
   Api api{{&bus}};
-  std::unique_ptr<ControlServer> server;
-  std::thread thread;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work{io.get_executor()};
 
   void SetUp() override {
     ServerOptions opts;
     opts.max_body_bytes = 1024;
-    server = std::make_unique<ControlServer>(io, api, opts);
-    server->start();
-    thread = std::thread([this] { io.run(); });
-  }
-  void TearDown() override {
-    boost::asio::post(io, [this] { server->stop(); });
-    work.reset();
-    thread.join();
+    start_server(api, opts);
   }
   HttpReply request(const std::string& method, const std::string& path, const std::string& body = "") {
     return http_request(server->url(), method, path, body, 5000);
   }
   /// Sends raw bytes and returns whatever comes back until the server closes.
-  std::string raw(const std::string& bytes) {
-    boost::asio::io_context cio;
-    tcp::socket s(cio);
-    s.connect(server->endpoint());
-    boost::asio::write(s, boost::asio::buffer(bytes));
-    std::string out;
-    boost::system::error_code ec;
-    char buf[4096];
-    for (;;) {
-      std::size_t n = s.read_some(boost::asio::buffer(buf), ec);
-      out.append(buf, n);
-      if (ec) break;
-    }
-    return out;
-  }
+  std::string raw(const std::string& bytes) { return testing::raw_exchange(server->endpoint(), bytes); }
   int ctl(std::vector<std::string> args, std::string* out = nullptr) {
     std::vector<std::string> all{"lss-emu", "ctl", "--control", server->url()};
     all.insert(all.end(), args.begin(), args.end());
