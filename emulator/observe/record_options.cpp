@@ -1,5 +1,10 @@
-// Options <-> JSON for the record header (see record_options.hpp).
+// Options <-> JSON for the record header (see record_options.hpp): the values'
+// conversions (enums, the horn load, a servo entry), then the walk over the
+// options table that writes and reads each recorded option's field.
 #include "emulator/observe/record_options.hpp"
+
+#include <type_traits>
+#include <variant>
 
 namespace lss::daemon {
 
@@ -29,69 +34,66 @@ void from_json(const nlohmann::json& j, ServoOptions& s) {
   if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
 }
 
-// What a replay needs to rebuild the buses: the members of recorded_options()
-// below (the origins are left out too: where a key was set only matters to
-// finalize()'s messages).
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(BusOptions, name, pty, tcp, rfc2217, baud, model, ids, mjcf, supply_mv,
-                                                ambient_dc, load, servos)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Options, config_file, control, scenario, record, state_dir, seed,
-                                                allow_remote, control_token_file, no_auth, log_level,
-                                                list_commands, list_faults, timing, boot_delay_s,
-                                                physics, buses)
-
 }  // namespace lss::daemon
 
 namespace lss::observe {
 
 namespace {
 
-constexpr std::string_view kOwnOutputs = "a live run's output: replay takes its own --sniff/--trace";
+// The header member holding the buses (structure, not an option).
+constexpr const char* kBuses = "buses";
 
-// One row per option of the options table; the test RecordOptions.* checks it
-// against daemon::option_keys() and against the members written above.
-constexpr RecordedOption kRecorded[] = {
-    {"config", "config_file", ""},
-    {"pty", "pty", ""},
-    {"tcp", "tcp", ""},
-    {"rfc2217", "rfc2217", ""},
-    {"control", "control", ""},
-    {"servos", "ids", ""},
-    {"model", "model", ""},
-    {"baud", "baud", ""},
-    {"state_dir", "state_dir", ""},
-    {"boot_delay", "boot_delay_s", ""},
-    {"mjcf", "mjcf", ""},
-    {"timing", "timing", ""},
-    {"physics", "physics", ""},
-    {"seed", "seed", ""},
-    {"scenario", "scenario", ""},
-    {"record", "record", ""},
-    {"sniff", "", kOwnOutputs},
-    {"sniff_format", "", kOwnOutputs},
-    {"trace", "", kOwnOutputs},
-    {"trace_rate", "", kOwnOutputs},
-    {"allow_remote", "allow_remote", ""},
-    {"control_token_file", "control_token_file", ""},
-    {"no_auth", "no_auth", ""},
-    {"log_level", "log_level", ""},
-    {"version", "", "exits before any bus exists: never part of a recorded run"},
-    {"list_options", "", "exits before any bus exists: never part of a recorded run"},
-    {"list_commands", "list_commands", ""},
-    {"list_faults", "list_faults", ""},
-    {"write_mjcf", "", "exits before any bus exists: never part of a recorded run"},
-    {"name", "name", ""},
-    {"supply_mv", "supply_mv", ""},
-    {"ambient_dc", "ambient_dc", ""},
-    {"load", "load", ""},
-    {"servo", "servos", ""},
-};
+// Calls f(member) for each recorded option whose field is a member of Owner
+// (daemon::Options or daemon::BusOptions), with the header's name.
+template <class Owner, class F>
+void for_each_recorded(F&& f) {
+  for (const daemon::OptionKey& k : daemon::option_keys()) {
+    if (k.record.name.empty()) continue;
+    std::visit(
+        [&](auto member) {
+          if constexpr (std::is_same_v<daemon::field_owner_t<decltype(member)>, Owner>) f(k.record.name, member);
+        },
+        k.record.field);
+  }
+}
+
+template <class Owner>
+nlohmann::json write_fields(const Owner& o) {
+  nlohmann::json j = nlohmann::json::object();
+  for_each_recorded<Owner>([&](std::string_view name, auto member) { j[std::string(name)] = o.*member; });
+  return j;
+}
+
+template <class Owner>
+void read_fields(const nlohmann::json& j, Owner& o) {
+  for_each_recorded<Owner>([&](std::string_view name, auto member) {
+    if (auto it = j.find(std::string(name)); it != j.end()) it->get_to(o.*member);
+  });
+}
 
 }  // namespace
 
-std::span<const RecordedOption> recorded_options() { return kRecorded; }
+nlohmann::json options_to_json(const daemon::Options& opts) {
+  nlohmann::json j = write_fields(opts);
+  nlohmann::json& buses = j[kBuses] = nlohmann::json::array();
+  for (const daemon::BusOptions& b : opts.buses) buses.push_back(write_fields(b));
+  return j;
+}
 
-nlohmann::json options_to_json(const daemon::Options& opts) { return opts; }
-
-daemon::Options options_from_json(const nlohmann::json& j) { return j.get<daemon::Options>(); }
+daemon::Options options_from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw nlohmann::json::type_error::create(302, "the options are not an object", &j);
+  daemon::Options o;
+  read_fields(j, o);
+  if (auto it = j.find(kBuses); it != j.end()) {
+    o.buses.clear();
+    for (const nlohmann::json& bj : it->get_ref<const nlohmann::json::array_t&>()) {
+      if (!bj.is_object()) throw nlohmann::json::type_error::create(302, "a bus's options are not an object", &bj);
+      daemon::BusOptions b;
+      read_fields(bj, b);
+      o.buses.push_back(std::move(b));
+    }
+  }
+  return o;
+}
 
 }  // namespace lss::observe

@@ -7,8 +7,10 @@
 // <where> is what the user wrote: "--tcp", or "c.toml: bus[1].tcp".
 //
 // Adding an option: add a field to Options or BusOptions (options.hpp) and one
-// row to kOptions (bus rows set `bus`, the others `top`); read the field where
-// it is used. Nothing else lists options.
+// row to kOptions (bus rows set `bus`, the others `top`, and every row `record`:
+// the field a record of the run keeps, or why a replay does without it); read
+// the field where it is used. Nothing else lists options: the record's header
+// (emulator/observe/record_options.*) walks option_keys().
 #include "emulator/setup/options.hpp"
 
 #include <algorithm>
@@ -174,29 +176,46 @@ struct OptionDef {
   std::string (*default_of)(const Options& d) = nullptr;  // ... or taken from the built-in defaults
   void (*top)(const Input&, Options&) = nullptr;          // sets an Options field, or
   void (*bus)(const Input&, BusOptions&) = nullptr;       // a BusOptions field (first bus on the command line)
+  OptionRecord record{};  // how a record of the run keeps it: recorded(...) or not_recorded(...), never left out
 };
 
-const OptionDef kOptions[] = {
+// The field a record of the run writes under `name` (the header's member; the
+// record's format: keep it when the key is renamed) and a replay reads back.
+template <class Field>
+constexpr OptionRecord recorded(std::string_view name, Field field) {
+  return {.name = name, .field = field};
+}
+// Why a replay does without an option.
+constexpr OptionRecord not_recorded(std::string_view because) { return {.not_recorded_because = because}; }
+constexpr std::string_view kOwnOutput = "a live run's output: replay takes its own --sniff/--trace";
+constexpr std::string_view kExitsAtOnce = "exits before any bus exists: never part of a recorded run";
+
+constexpr OptionDef kOptions[] = {
     {.key = "config", .place = Place::CommandLine, .type_name = "FILE",
      .help = "TOML bus description (several buses, per-servo settings)", .default_text = "embedded default",
      .top = [](const Input& in, Options& o) {
        o.config_file = in.text;
        load_config_file(in.text, o);
-     }},
+     },
+     .record = recorded("config_file", &Options::config_file)},
     {.key = "pty", .type_name = "PATH", .help = "create a pty and symlink it at PATH ('none': no pty)",
      .default_of = [](const Options& d) { return d.buses[0].pty; },
      .bus = [](const Input& in, BusOptions& b) {
        b.pty = as_string(in);
        if (b.pty == "none") b.pty.clear();
-     }},
+     },
+     .record = recorded("pty", &BusOptions::pty)},
     {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint, pyserial's socket://HOST:PORT (port 0 picks one)", .default_text = "off",
-     .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); }},
+     .bus = [](const Input& in, BusOptions& b) { b.tcp = as_address(in); },
+     .record = recorded("tcp", &BusOptions::tcp)},
     {.key = "rfc2217", .type_name = "HOST:PORT",
      .help = "RFC 2217 (Telnet COM port) endpoint, pyserial's rfc2217://HOST:PORT; the client's baud applies "
              "(port 0 picks one)",
-     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.rfc2217 = as_address(in); }},
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.rfc2217 = as_address(in); },
+     .record = recorded("rfc2217", &BusOptions::rfc2217)},
     {.key = "control", .type_name = "HOST:PORT", .help = "HTTP/JSON control API (port 0 picks one)",
-     .default_text = "off", .top = [](const Input& in, Options& o) { o.control = as_address(in); }},
+     .default_text = "off", .top = [](const Input& in, Options& o) { o.control = as_address(in); },
+     .record = recorded("control", &Options::control)},
     {.key = "servos", .type_name = "LIST", .help = "IDs on the bus, e.g. 0-5,10 ",
      .help_tail = [] { return "(IDs 0-" + std::to_string(max_bus_id()) + ")"; },
      .default_text = "0-5",
@@ -207,14 +226,16 @@ const OptionDef kOptions[] = {
          std::erase_if(b.servos, [&](const ServoOptions& s) {
            return std::find(b.ids.begin(), b.ids.end(), s.id) == b.ids.end();
          });
-     }},
+     },
+     .record = recorded("ids", &BusOptions::ids)},
     {.key = "model", .type_name = "NAME", .help = "servo model: ", .help_tail = [] { return join(model_names()); },
      .default_of = [](const Options& d) { return d.buses[0].model; },
      .bus = [](const Input& in, BusOptions& b) {
        b.model = as_model(in);
        if (!in.from_file())  // the command line wins over the file's per-servo models too
          for (auto& s : b.servos) s.model.clear();
-     }},
+     },
+     .record = recorded("model", &BusOptions::model)},
     {.key = "baud", .type_name = "N", .help = "bus (factory) baud: ",
      .help_tail = [] { return join(protocol::kSupportedBauds); },
      .default_of = [](const Options& d) { return std::to_string(d.buses[0].baud); },
@@ -223,104 +244,149 @@ const OptionDef kOptions[] = {
        if (v < 0 || v > 10'000'000 || !protocol::is_supported_baud(static_cast<std::uint32_t>(v)))
          in.fail("unsupported baud (supported: " + join(protocol::kSupportedBauds) + ")");
        b.baud = static_cast<std::uint32_t>(v);
-     }},
+     },
+     .record = recorded("baud", &BusOptions::baud)},
     {.key = "state_dir", .type_name = "DIR", .help = "where EEPROM files live (one subdirectory per bus)",
      .default_text = "$XDG_STATE_HOME/lss-emu or ~/.local/state/lss-emu",
-     .top = [](const Input& in, Options& o) { o.state_dir = as_string(in); }},
+     .top = [](const Input& in, Options& o) { o.state_dir = as_string(in); },
+     .record = recorded("state_dir", &Options::state_dir)},
     {.key = "boot_delay", .type_name = "SECONDS", .help = "power-on/RESET silence (0 to 60)",
      .default_of = [](const Options& d) { return node_text(toml::value<double>(d.boot_delay_s)); },
      .top = [](const Input& in, Options& o) {
        double v = as_number(in);
        if (!(v >= 0.0 && v <= 60.0)) in.fail("expected seconds between 0 and 60");
        o.boot_delay_s = v;
-     }},
+     },
+     .record = recorded("boot_delay_s", &Options::boot_delay_s)},
     {.key = "mjcf", .type_name = "FILE", .help = "MuJoCo model; joints named lss_<id> drive servo <id>",
-     .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_string(in); }},
+     .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_string(in); },
+     .record = recorded("mjcf", &BusOptions::mjcf)},
     {.key = "timing", .type_name = "real|fast",
      .help = "real, or fast: the wire and firmware latency 1000 times faster, same bytes",
      .default_text = "real",
      .top = [](const Input& in, Options& o) {
        o.timing = as_choice(in, std::array<std::string_view, 2>{"real", "fast"}) == "fast" ? bus::Timing::Fast
                                                                                         : bus::Timing::Real;
-     }},
+     },
+     .record = recorded("timing", &Options::timing)},
     {.key = "physics", .type_name = "mujoco|kinematic",
      .help = "mujoco, or kinematic: ideal joints, no MuJoCo (tests, debugging)", .default_text = "mujoco",
      .top = [](const Input& in, Options& o) {
        o.physics = as_choice(in, std::array<std::string_view, 2>{"mujoco", "kinematic"}) == "kinematic"
                        ? PhysicsKind::Kinematic
                        : PhysicsKind::Mujoco;
-     }},
+     },
+     .record = recorded("physics", &Options::physics)},
     {.key = "seed", .type_name = "N", .help = "seed of every random choice (faults, noise)",
      .default_of = [](const Options& d) { return std::to_string(d.seed); },
-     .top = [](const Input& in, Options& o) { o.seed = as_uint64(in); }},
+     .top = [](const Input& in, Options& o) { o.seed = as_uint64(in); },
+     .record = recorded("seed", &Options::seed)},
     {.key = "scenario", .type_name = "FILE", .help = "TOML timeline of faults and environment changes",
-     .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); }},
+     .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); },
+     .record = recorded("scenario", &Options::scenario)},
     {.key = "record", .type_name = "FILE",
      .help = "write every host byte and control action, in virtual time, to FILE (lss-emu replay FILE)",
-     .default_text = "off", .top = [](const Input& in, Options& o) { o.record = as_string(in); }},
+     .default_text = "off", .top = [](const Input& in, Options& o) { o.record = as_string(in); },
+     .record = recorded("record", &Options::record)},
     {.key = "sniff", .type_name = "FILE", .help = "write every frame and bus event as JSON lines to FILE ('-': stderr)",
-     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.sniff = as_output_path(in); }},
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.sniff = as_output_path(in); },
+     .record = not_recorded(kOwnOutput)},
     {.key = "sniff_format", .type_name = "json|text", .help = "json, or text: aligned human-readable lines",
      .default_of = [](const Options& d) { return d.sniff_format; },
      .top = [](const Input& in, Options& o) {
        o.sniff_format = as_choice(in, std::array<std::string_view, 2>{"json", "text"});
-     }},
+     },
+     .record = not_recorded(kOwnOutput)},
     {.key = "trace", .type_name = "FILE.csv", .help = "write one CSV row per servo per sample to FILE ('-': stderr)",
-     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.trace = as_output_path(in); }},
+     .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.trace = as_output_path(in); },
+     .record = not_recorded(kOwnOutput)},
     {.key = "trace_rate", .type_name = "HZ", .help = "trace samples per second of virtual time (0 < HZ <= 1000)",
      .default_of = [](const Options& d) { return node_text(toml::value<double>(d.buses[0].trace_rate_hz)); },
      .bus = [](const Input& in, BusOptions& b) {
        const double v = as_number(in);
        if (!(v > 0.0 && v <= 1000.0)) in.fail("expected samples per second above 0, at most 1000 (the physics rate)");
        b.trace_rate_hz = v;
-     }},
+     },
+     .record = not_recorded(kOwnOutput)},
     {.key = "allow_remote", .help = "permit non-loopback listen addresses",
-     .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); }},
+     .top = [](const Input& in, Options& o) { o.allow_remote = as_bool(in); },
+     .record = recorded("allow_remote", &Options::allow_remote)},
     {.key = "control_token_file", .type_name = "FILE",
      .help = "the control API requires 'Authorization: Bearer <the file's token>'", .default_text = "none",
-     .top = [](const Input& in, Options& o) { o.control_token_file = as_string(in); }},
+     .top = [](const Input& in, Options& o) { o.control_token_file = as_string(in); },
+     .record = recorded("control_token_file", &Options::control_token_file)},
     {.key = "no_auth", .help = "with --allow-remote: run the control API without a token (anyone who reaches it drives the bus)",
-     .top = [](const Input& in, Options& o) { o.no_auth = as_bool(in); }},
+     .top = [](const Input& in, Options& o) { o.no_auth = as_bool(in); },
+     .record = recorded("no_auth", &Options::no_auth)},
     {.key = "log_level", .type_name = "LEVEL", .help = "", .help_tail = [] { return join(kLogLevels); },
      .default_of = [](const Options& d) { return d.log_level; },
-     .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); }},
+     .top = [](const Input& in, Options& o) { o.log_level = as_choice(in, kLogLevels); },
+     .record = recorded("log_level", &Options::log_level)},
     {.key = "version", .place = Place::CommandLine, .help = "print the version and exit",
-     .top = [](const Input&, Options& o) { o.print_version = true; }},
+     .top = [](const Input&, Options& o) { o.print_version = true; },
+     .record = not_recorded(kExitsAtOnce)},
     {.key = "list_options", .place = Place::CommandLine, .help = "print this table of options (Markdown) and exit",
-     .top = [](const Input&, Options& o) { o.list_options = true; }},
+     .top = [](const Input&, Options& o) { o.list_options = true; },
+     .record = not_recorded(kExitsAtOnce)},
     {.key = "list_commands", .place = Place::CommandLine, .help = "print the command table (Markdown) and exit",
-     .top = [](const Input&, Options& o) { o.list_commands = true; }},
+     .top = [](const Input&, Options& o) { o.list_commands = true; },
+     .record = not_recorded(kExitsAtOnce)},
     {.key = "list_faults", .place = Place::CommandLine, .help = "print the fault-kind table (Markdown) and exit",
-     .top = [](const Input&, Options& o) { o.list_faults = true; }},
+     .top = [](const Input&, Options& o) { o.list_faults = true; },
+     .record = not_recorded(kExitsAtOnce)},
     {.key = "write_mjcf", .place = Place::CommandLine, .type_name = "FILE",
      .help = "write the model the first bus simulates to FILE and exit: its generated MJCF, or its --mjcf merged, "
              "with the plant's per-joint motor edits in it (docs/daemon.md)", .default_text = "off",
      .top = [](const Input& in, Options& o) {
        o.write_mjcf = as_string(in);
        if (o.write_mjcf.empty()) in.fail("a file name");
-     }},
+     },
+     .record = not_recorded(kExitsAtOnce)},
     {.key = "name", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.name = as_string(in);
        if (b.name.empty() || b.name.size() > 64 || !std::all_of(b.name.begin(), b.name.end(), [](char ch) {
              return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
            }))
          in.fail("expected 1-64 letters, digits, '_' or '-'");
-     }},
+     },
+     .record = recorded("name", &BusOptions::name)},
     {.key = "supply_mv", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.supply_mv = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kSupplyMvRange.min, bus::kSupplyMvRange.max, "mV"));
-     }},
+     },
+     .record = recorded("supply_mv", &BusOptions::supply_mv)},
     {.key = "ambient_dc", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        b.ambient_dc = static_cast<std::int32_t>(in_range(in, as_int(in), bus::kAmbientDcRange.min, bus::kAmbientDcRange.max, "(0.1 °C)"));
-     }},
+     },
+     .record = recorded("ambient_dc", &BusOptions::ambient_dc)},
     {.key = "load", .place = Place::File,
-     .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); }},
+     .bus = [](const Input& in, BusOptions& b) { b.load = parse_load(in, b.load); },
+     .record = recorded("load", &BusOptions::load)},
     {.key = "servo", .place = Place::File, .bus = [](const Input& in, BusOptions& b) {
        const auto* arr = in.node->as_array();
        if (!arr) in.fail("expected [[servo]] tables");
        std::size_t i = 0;
        for (const auto& e : *arr) b.servos.push_back(parse_servo(in.element(i++, e)));
-     }},
+     },
+     .record = recorded("servos", &BusOptions::servos)},
 };
+
+// A row that does not say how the record keeps it, or records a field of the
+// wrong struct (a bus option's value is a BusOptions field): -1 when none.
+consteval int first_row_without_its_record() {
+  for (int i = 0; i < static_cast<int>(std::size(kOptions)); ++i) {
+    const OptionRecord& r = kOptions[i].record;
+    if (r.name.empty() == r.not_recorded_because.empty()) return i;
+    if (r.name.empty()) continue;
+    const bool bus_field = std::visit(
+        [](auto member) { return std::is_same_v<field_owner_t<decltype(member)>, BusOptions>; },
+        r.field);
+    if (bus_field != (kOptions[i].bus != nullptr)) return i;
+  }
+  return -1;
+}
+static_assert(first_row_without_its_record() == -1,
+              "a row of kOptions (index: first_row_without_its_record()) needs .record = recorded(\"member\", "
+              "&Options::field, a bus option's &BusOptions::field) or not_recorded(\"why a replay does without it\")");
 
 std::string cli_name(const OptionDef& d) {
   std::string s = "--" + std::string(d.key);
@@ -344,10 +410,13 @@ std::string file_keys_text(bool bus_keys) {
 
 }  // namespace
 
-std::vector<OptionKey> option_keys() {
-  std::vector<OptionKey> out;
-  for (const auto& d : kOptions) out.push_back({.key = d.key, .bus = d.bus != nullptr});
-  return out;
+std::span<const OptionKey> option_keys() {
+  static const std::vector<OptionKey> keys = [] {
+    std::vector<OptionKey> out;
+    for (const auto& d : kOptions) out.push_back({.key = d.key, .bus = d.bus != nullptr, .record = d.record});
+    return out;
+  }();
+  return keys;
 }
 
 namespace {

@@ -8,9 +8,11 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include <map>
@@ -125,15 +127,45 @@ void load_config_text(std::string_view text, std::string_view origin, Options& o
 /// (one entry per ID, refined by the file) and defaults. Throws ConfigError.
 void finalize(Options& opts);
 
-/// One row of the options table: its key, and whether it sets a bus's field
-/// (else a field of Options itself).
+/// The field of Options (a top-level option) or of every BusOptions (a bus
+/// option) that holds an option's value, as a member pointer: what the record
+/// (emulator/observe/record_options.*) writes and reads for it. A new option
+/// whose field has a type not listed here adds it here (and, if nlohmann::json
+/// cannot convert it yet, a to_json/from_json beside the record's others).
+using OptionField = std::variant<std::string Options::*, bool Options::*, std::uint64_t Options::*, double Options::*,
+                                 bus::Timing Options::*, PhysicsKind Options::*, std::string BusOptions::*,
+                                 std::uint32_t BusOptions::*, std::int32_t BusOptions::*,
+                                 std::vector<std::uint8_t> BusOptions::*, LoadOptions BusOptions::*,
+                                 std::vector<ServoOptions> BusOptions::*>;
+
+/// The struct a field of OptionField belongs to: Options or BusOptions.
+template <class Member>
+struct field_owner;
+template <class T, class Owner>
+struct field_owner<T Owner::*> {
+  using type = Owner;
+};
+template <class Member>
+using field_owner_t = typename field_owner<Member>::type;
+
+/// How a record of a run keeps an option: the field it writes under `name`, or
+/// why a replay does without it.
+struct OptionRecord {
+  std::string_view name{};                  ///< the record header's member; empty: not recorded
+  OptionField field{};                      ///< meaningful when `name` is set
+  std::string_view not_recorded_because{};  ///< set when `name` is empty
+};
+
+/// One row of the options table: its key, whether it sets a bus's field (else
+/// a field of Options itself), and how the record keeps it.
 struct OptionKey {
   std::string_view key;
   bool bus = false;
+  OptionRecord record;
 };
-/// Every row of the options table, in table order (what reads the options
-/// from elsewhere, e.g. the record, checks itself against this).
-std::vector<OptionKey> option_keys();
+/// Every row of the options table, in table order: what reads or writes the
+/// options elsewhere (the record's header) walks this, so it lists no option itself.
+std::span<const OptionKey> option_keys();
 /// The command-line options as a Markdown table (option, meaning, default), from
 /// the one table of options: README.md's, spliced by scripts/update-readme-table.sh.
 std::string options_markdown();
