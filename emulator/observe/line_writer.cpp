@@ -1,6 +1,7 @@
 // AsyncLineWriter: one mutex-protected buffer that the producer appends to and
 // the writer thread swaps out and writes with write(2); deferred entries are
-// marks in that buffer, formatted by the writer thread where they stand.
+// marks in that buffer, formatted by the writer thread where they stand; their
+// snapshots count against the bound until written.
 #include "emulator/observe/line_writer.hpp"
 
 #include <fcntl.h>
@@ -55,15 +56,18 @@ bool AsyncLineWriter::push(std::string_view line) {
   return true;
 }
 
+std::size_t AsyncLineWriter::deferred_entry_bytes() { return 2 * sizeof(Deferred); }
+
 bool AsyncLineWriter::push_deferred(std::shared_ptr<DeferredLines> source, std::uint64_t token, std::size_t lines,
                                     std::size_t bytes) {
+  bytes += deferred_entry_bytes();
   {
     std::lock_guard lock(mutex_);
     if (!error_.empty() || queued_.size() + deferred_bytes_ + bytes > max_queued_bytes_) {
       ++dropped_;
       return false;
     }
-    deferred_.push_back({queued_.size(), std::move(source), token});
+    deferred_.push_back({queued_.size(), std::move(source), token, bytes});
     deferred_bytes_ += bytes;
     queued_lines_ += lines;
     pushed_ += lines;
@@ -81,6 +85,11 @@ void AsyncLineWriter::flush() {
   std::unique_lock lock(mutex_);
   const std::uint64_t target = pushed_;
   drained_.wait(lock, [&] { return done_ >= target; });
+}
+
+std::size_t AsyncLineWriter::held_bytes() const {
+  std::lock_guard lock(mutex_);
+  return queued_.size() + deferred_bytes_;
 }
 
 std::uint64_t AsyncLineWriter::dropped() const {
@@ -125,18 +134,21 @@ void AsyncLineWriter::run() {
       batch.swap(queued_);
       queued_.clear();
       deferred.swap(deferred_);
-      deferred_bytes_ = 0;
       lines = queued_lines_;
       queued_lines_ = 0;
     }
     // Text up to each mark, then the mark's lines: the order they were pushed in.
+    // A snapshot's bytes are given back once its lines are written (it is free then).
     std::size_t off = 0;
     for (Deferred& d : deferred) {
-      formatted.assign(batch, off, d.offset - off);
-      d.source->format(d.token, formatted);
-      write_all(formatted);
+      if (d.offset > off) write_all(std::string_view(batch).substr(off, d.offset - off));
       off = d.offset;
+      formatted.clear();
+      d.source->format(d.token, formatted);
       d.source.reset();
+      write_all(formatted);
+      std::lock_guard lock(mutex_);
+      deferred_bytes_ -= d.bytes;
     }
     write_all(std::string_view(batch).substr(off));
     deferred.clear();

@@ -5,7 +5,10 @@
 // kernel with write(2) as soon as the writer wakes (no user-space buffer), so a
 // run that crashes keeps everything written before. A producer whose lines
 // cost time to format (the trace) queues a compact snapshot instead
-// (push_deferred): the writer thread formats it, in queue order.
+// (push_deferred): the writer thread formats it, in queue order. The bound is
+// on bytes held: queued text, plus each snapshot's own size from its push
+// until the writer has formatted and written it (so a stalled output holds at
+// most the bound of snapshots, queued or taken by the writer).
 #pragma once
 
 #include <condition_variable>
@@ -53,14 +56,21 @@ class AsyncLineWriter {
   bool push(std::string_view line);
   /// Queues `lines` lines that `source` formats on the writer's thread (its
   /// format(token, ...) is called in queue order, after what was pushed before).
-  /// `bytes` estimates their size and counts against the queue's bound. False
-  /// (counted in dropped(); format is then never called) when full or failed.
+  /// `bytes` is the memory the token's snapshot holds: it counts against the
+  /// bound until the writer has formatted and written it. False (counted in
+  /// dropped(); format is then never called) when full or failed.
   /// Never blocks on I/O and does not allocate once the queue has held as many entries.
   bool push_deferred(std::shared_ptr<DeferredLines> source, std::uint64_t token, std::size_t lines,
                      std::size_t bytes);
+  /// The writer's own memory for each deferred entry it holds (its queue's
+  /// entry, twice: the queue and the batch being written keep their capacity),
+  /// counted against the bound with the entry's `bytes`.
+  static std::size_t deferred_entry_bytes();
   /// Counts one entry that the producer dropped before queueing it (its own bound).
   void count_dropped();
   std::size_t max_queued_bytes() const { return max_queued_bytes_; }
+  /// Bytes held now: queued text and the snapshots not yet written (tests).
+  std::size_t held_bytes() const;
   /// Blocks until every line queued so far has been handed to the kernel (tests, shutdown).
   void flush();
 
@@ -75,6 +85,7 @@ class AsyncLineWriter {
     std::size_t offset = 0;
     std::shared_ptr<DeferredLines> source;
     std::uint64_t token = 0;
+    std::size_t bytes = 0;  ///< the snapshot's size, counted until it is written
   };
 
   void run();
@@ -90,7 +101,7 @@ class AsyncLineWriter {
   std::condition_variable drained_;  ///< flush(): the writer caught up
   std::string queued_;               ///< under mutex_
   std::vector<Deferred> deferred_;   ///< under mutex_: in queue order
-  std::size_t deferred_bytes_ = 0;   ///< under mutex_: their estimated size
+  std::size_t deferred_bytes_ = 0;   ///< under mutex_: snapshots pushed and not yet written (queued or taken)
   std::size_t queued_lines_ = 0;     ///< under mutex_
   std::uint64_t pushed_ = 0;         ///< under mutex_: lines accepted
   std::uint64_t done_ = 0;           ///< under mutex_: lines written (or lost to an error)

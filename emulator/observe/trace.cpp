@@ -112,17 +112,33 @@ TraceRow sample_servo(bus::Bus& bus, std::size_t slot, TimeUs t_us) {
 /// Snapshots of samples waiting for the writer: slots of one TraceRow per
 /// servo, allocated when the backlog first needs them and reused after (the
 /// steady state allocates nothing). The bus's thread fills a free slot; the
-/// writer's thread formats it and gives it back.
+/// writer's thread formats it and gives it back. Each slot counts its own size
+/// (slot_bytes()) against the writer's byte bound while it waits, and there are
+/// never more slots than the bound holds beside the writer's text of the one
+/// sample it is writing: the backlog of a stalled output is at most the bound.
 class TraceSnapshots final : public DeferredLines {
  public:
-  /// A slot per sample up to what the writer's byte bound could hold of rows this size.
-  static constexpr std::size_t kMinRowBytes = 28;  // "0,b,0,0,0,,0,0.0,0,0,0,0,0\n"
+  /// The longest CSV row for a bus of this name: every integer cell at its widest.
+  static std::size_t max_row_text(std::string_view bus_name) {
+    constexpr std::size_t kInt64 = 20, kInt32 = 11, kDuty = 8;  // "-100.0" and room
+    return kInt64 + bus_name.size() + 10 * kInt32 + kDuty + kColumns.size();  // + commas and '\n'
+  }
 
   TraceSnapshots(std::string bus_name, std::size_t servos, std::size_t max_queued_bytes)
       : bus_name_(std::move(bus_name)),
         servos_(servos),
-        max_slots_(std::max<std::size_t>(2, max_queued_bytes / std::max<std::size_t>(1, servos * kMinRowBytes) + 1)),
-        last_bytes_(servos * 72) {}
+        // The slot's row array with its allocation's header, the slot's vector in
+        // the deque, and its entry in the free list.
+        slot_bytes_(servos * sizeof(TraceRow) + 2 * sizeof(std::size_t) + sizeof(std::vector<TraceRow>) +
+                    sizeof(std::size_t)),
+        // The writer formats one sample at a time into a buffer that keeps its
+        // capacity (at most twice the longest sample's text): room for it is left.
+        max_slots_(std::max<std::size_t>(
+            1, (max_queued_bytes - std::min(max_queued_bytes, 2 * servos * max_row_text(bus_name_))) /
+                   (slot_bytes_ + AsyncLineWriter::deferred_entry_bytes()))) {}
+
+  /// The memory one sample's snapshot holds.
+  std::size_t slot_bytes() const { return slot_bytes_; }
 
   /// A free slot (its index), or false when max_slots_ samples are waiting.
   bool acquire(std::size_t& slot) {
@@ -130,7 +146,7 @@ class TraceSnapshots final : public DeferredLines {
     if (free_.empty()) {
       if (slots_.size() >= max_slots_) return false;
       slots_.emplace_back(servos_);
-      free_.reserve(max_slots_);
+      free_.reserve(max_slots_);  // counted: each slot's bytes include its entry
       slot = slots_.size() - 1;
       return true;
     }
@@ -148,34 +164,27 @@ class TraceSnapshots final : public DeferredLines {
     std::lock_guard lock(mutex_);
     return slots_[slot];
   }
-  /// The size of the last formatted sample: the estimate the next push counts.
-  std::size_t last_bytes() const {
-    std::lock_guard lock(mutex_);
-    return last_bytes_;
-  }
 
   void format(std::uint64_t token, std::string& out) override {
     const std::size_t slot = static_cast<std::size_t>(token);
     std::vector<TraceRow>& r = rows(slot);
-    const std::size_t start = out.size();
     for (TraceRow& row : r) {
       row.bus = bus_name_;
       append_row(out, row);
       out += '\n';
     }
     std::lock_guard lock(mutex_);
-    last_bytes_ = out.size() - start;
     free_.push_back(slot);
   }
 
  private:
   const std::string bus_name_;  // the rows' bus cell: outlives the bus if the writer does
   const std::size_t servos_;
+  const std::size_t slot_bytes_;
   const std::size_t max_slots_;
   mutable std::mutex mutex_;
   std::deque<std::vector<TraceRow>> slots_;  ///< under mutex_ (the structure; a slot's rows belong to its holder)
   std::vector<std::size_t> free_;            ///< under mutex_
-  std::size_t last_bytes_;                   ///< under mutex_
 };
 
 TraceRecorder::TraceRecorder(bus::Bus& bus, std::shared_ptr<AsyncLineWriter> writer, double rate_hz)
@@ -208,7 +217,7 @@ void TraceRecorder::on_physics(const bus::PhysicsEvent& e) {
     rows[i] = sample_servo(bus_, i, e.at_us);
     rows[i].bus = {};  // set by the writer's thread from the snapshots' own copy of the name
   }
-  if (!writer_->push_deferred(snapshots_, slot, rows.size(), snapshots_->last_bytes())) snapshots_->release(slot);
+  if (!writer_->push_deferred(snapshots_, slot, rows.size(), snapshots_->slot_bytes())) snapshots_->release(slot);
 }
 
 }  // namespace lss::observe

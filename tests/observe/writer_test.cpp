@@ -104,7 +104,9 @@ TEST(AsyncLineWriter, DeferredLinesAreFormattedOnTheWriterThreadInQueueOrder) {
   const std::string path = temp_path("lss-writer-deferred");
   auto source = std::make_shared<RecordingSource>();
   {
-    AsyncLineWriter w(AsyncLineWriter::open_output(path), true, path, 64);
+    // Room for 64 bytes of entries, each also costing the writer its own entry.
+    const std::size_t entry = AsyncLineWriter::deferred_entry_bytes();
+    AsyncLineWriter w(AsyncLineWriter::open_output(path), true, path, 64 + 3 * entry);
     EXPECT_TRUE(w.push("a"));
     EXPECT_TRUE(w.push_deferred(source, 1, 1, 3));
     EXPECT_TRUE(w.push("b"));
@@ -115,11 +117,46 @@ TEST(AsyncLineWriter, DeferredLinesAreFormattedOnTheWriterThreadInQueueOrder) {
     EXPECT_EQ(w.written(), 5u);
     ASSERT_EQ(source->threads.size(), 3u);
     for (auto id : source->threads) EXPECT_NE(id, std::this_thread::get_id());
-    // The estimate counts against the bound: 70 bytes do not fit in 64.
-    EXPECT_FALSE(w.push_deferred(source, 4, 1, 70));
+    EXPECT_EQ(w.held_bytes(), 0u) << "written entries hold nothing";
+    // The entry's size counts against the bound: 70 bytes and the entry do not fit in 64 + 3 entries'.
+    EXPECT_FALSE(w.push_deferred(source, 4, 1, 70 + 2 * entry + 1));
     EXPECT_EQ(w.dropped(), 1u);
     w.flush();
     EXPECT_EQ(source->threads.size(), 3u) << "a refused entry is never formatted";
   }
   std::filesystem::remove(path);
+}
+
+TEST(AsyncLineWriter, ADeferredEntryHoldsItsBytesUntilWrittenEvenOnceTheWriterTookIt) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  // Fill the pipe so the writer's first write blocks: it has then taken the entry and cannot write it.
+  ASSERT_EQ(::fcntl(fds[1], F_SETFL, O_NONBLOCK), 0);
+  const std::string fill(4096, 'f');
+  std::size_t filled = 0;
+  for (ssize_t n; (n = ::write(fds[1], fill.data(), fill.size())) > 0;) filled += static_cast<std::size_t>(n);
+  ASSERT_EQ(::fcntl(fds[1], F_SETFL, 0), 0);
+  auto source = std::make_shared<RecordingSource>();
+  const std::size_t entry = AsyncLineWriter::deferred_entry_bytes();
+  {
+    AsyncLineWriter w(fds[1], true, "pipe", 1000 + entry);
+    ASSERT_TRUE(w.push_deferred(source, 1, 1, 1000));
+    // Taken by the writer or not, the entry is not written: its bytes are held, nothing else fits.
+    EXPECT_EQ(w.held_bytes(), 1000 + entry);
+    EXPECT_FALSE(w.push_deferred(source, 2, 1, 1));
+    EXPECT_FALSE(w.push("x"));
+    EXPECT_EQ(w.dropped(), 2u);
+    std::string got;
+    char buf[65536];
+    while (got.size() < filled + 3) {
+      const ssize_t n = ::read(fds[0], buf, sizeof buf);
+      ASSERT_GT(n, 0);
+      got.append(buf, static_cast<std::size_t>(n));
+    }
+    w.flush();
+    EXPECT_EQ(got.substr(filled), "d1\n");
+    EXPECT_EQ(w.held_bytes(), 0u);
+    EXPECT_TRUE(w.push_deferred(source, 3, 1, 1000));
+  }
+  ::close(fds[0]);
 }
