@@ -74,11 +74,23 @@ std::string as_address(const Input& in) {
   return v;
 }
 
+// A path as the daemon uses it: a relative path written in a config file is
+// relative to that file's directory (where its author sees the file it names),
+// one on the command line to the working directory. Empty and "-" (stderr) stay.
+std::string in_file_dir(const Input& in, std::string v) {
+  if (!in.from_file() || v.empty() || v == "-") return v;
+  const std::filesystem::path p(v);
+  const std::filesystem::path dir = std::filesystem::path(in.file).parent_path();
+  if (p.is_absolute() || dir.empty()) return v;
+  return (dir / p).lexically_normal().string();
+}
+std::string as_path(const Input& in) { return in_file_dir(in, as_string(in)); }
+
 // A file to write ("-": stderr): not empty; whether it can be created is checked when the daemon opens it.
 std::string as_output_path(const Input& in) {
   std::string v = as_string(in);
   if (v.empty()) in.fail("expected a file name, or - for stderr");
-  return v;
+  return in_file_dir(in, std::move(v));
 }
 
 // --- the structured values of a file: a horn load, a [[servo]] entry ---------------------------
@@ -203,6 +215,7 @@ constexpr OptionDef kOptions[] = {
      .bus = [](const Input& in, BusOptions& b) {
        b.pty = as_string(in);
        if (b.pty == "none") b.pty.clear();
+       b.pty = in_file_dir(in, b.pty);
      },
      .record = recorded("pty", &BusOptions::pty)},
     {.key = "tcp", .type_name = "HOST:PORT", .help = "raw TCP endpoint, pyserial's socket://HOST:PORT (port 0 picks one)", .default_text = "off",
@@ -248,7 +261,7 @@ constexpr OptionDef kOptions[] = {
      .record = recorded("baud", &BusOptions::baud)},
     {.key = "state_dir", .type_name = "DIR", .help = "where EEPROM files live (one subdirectory per bus)",
      .default_text = "$XDG_STATE_HOME/lss-emu or ~/.local/state/lss-emu",
-     .top = [](const Input& in, Options& o) { o.state_dir = as_string(in); },
+     .top = [](const Input& in, Options& o) { o.state_dir = as_path(in); },
      .record = recorded("state_dir", &Options::state_dir)},
     {.key = "boot_delay", .type_name = "SECONDS", .help = "power-on/RESET silence (0 to 60)",
      .default_of = [](const Options& d) { return node_text(toml::value<double>(d.boot_delay_s)); },
@@ -259,7 +272,7 @@ constexpr OptionDef kOptions[] = {
      },
      .record = recorded("boot_delay_s", &Options::boot_delay_s)},
     {.key = "mjcf", .type_name = "FILE", .help = "MuJoCo model; joints named lss_<id> drive servo <id>",
-     .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_string(in); },
+     .default_text = "generated", .bus = [](const Input& in, BusOptions& b) { b.mjcf = as_path(in); },
      .record = recorded("mjcf", &BusOptions::mjcf)},
     {.key = "timing", .type_name = "real|fast",
      .help = "real, or fast: the wire and firmware latency 1000 times faster, same bytes",
@@ -282,11 +295,11 @@ constexpr OptionDef kOptions[] = {
      .top = [](const Input& in, Options& o) { o.seed = as_uint64(in); },
      .record = recorded("seed", &Options::seed)},
     {.key = "scenario", .type_name = "FILE", .help = "TOML timeline of faults and environment changes",
-     .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_string(in); },
+     .default_text = "none", .top = [](const Input& in, Options& o) { o.scenario = as_path(in); },
      .record = recorded("scenario", &Options::scenario)},
     {.key = "record", .type_name = "FILE",
      .help = "write every host byte and control action, in virtual time, to FILE (lss-emu replay FILE)",
-     .default_text = "off", .top = [](const Input& in, Options& o) { o.record = as_string(in); },
+     .default_text = "off", .top = [](const Input& in, Options& o) { o.record = as_path(in); },
      .record = recorded("record", &Options::record)},
     {.key = "sniff", .type_name = "FILE", .help = "write every frame and bus event as JSON lines to FILE ('-': stderr)",
      .default_text = "off", .bus = [](const Input& in, BusOptions& b) { b.sniff = as_output_path(in); },
@@ -313,7 +326,7 @@ constexpr OptionDef kOptions[] = {
      .record = recorded("allow_remote", &Options::allow_remote)},
     {.key = "control_token_file", .type_name = "FILE",
      .help = "the control API requires 'Authorization: Bearer <the file's token>'", .default_text = "none",
-     .top = [](const Input& in, Options& o) { o.control_token_file = as_string(in); },
+     .top = [](const Input& in, Options& o) { o.control_token_file = as_path(in); },
      .record = recorded("control_token_file", &Options::control_token_file)},
     {.key = "no_auth", .help = "with --allow-remote: run the control API without a token (anyone who reaches it drives the bus)",
      .top = [](const Input& in, Options& o) { o.no_auth = as_bool(in); },
@@ -545,14 +558,22 @@ void load_table(const toml::table& root, const std::string& file, Options& opts)
   fail(fallback + std::string(key), value, problem);
 }
 
+// "" or, when a config file's directory made `path` of what the user wrote for `key`, the path looked at.
+std::string looked_at(const Origins& origins, std::string_view key, const std::string& path) {
+  const auto it = origins.find(key);
+  if (it == origins.end() || it->second.shown == path || it->second.shown == "\"" + path + "\"") return "";
+  return " (looked at " + path + ": a relative path in a config file is relative to the file's directory)";
+}
+
 // A file the daemon reads at start (`key` names it in messages): it must exist and be a file.
 void check_readable_file(const Origins& origins, std::string_view key, const std::string& path,
                          const std::string& fallback = "") {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
-  if (st.type() == std::filesystem::file_type::not_found) fail_at(origins, key, fallback, path, "no such file");
-  if (ec) fail_at(origins, key, fallback, path, "cannot read it (" + ec.message() + ")");
-  if (std::filesystem::is_directory(st)) fail_at(origins, key, fallback, path, "a directory, not a file");
+  const std::string looked = looked_at(origins, key, path);
+  if (st.type() == std::filesystem::file_type::not_found) fail_at(origins, key, fallback, path, "no such file" + looked);
+  if (ec) fail_at(origins, key, fallback, path, "cannot read it (" + ec.message() + ")" + looked);
+  if (std::filesystem::is_directory(st)) fail_at(origins, key, fallback, path, "a directory, not a file" + looked);
 }
 
 }  // namespace
@@ -635,7 +656,7 @@ void load_config_file(const std::string& path, Options& opts) {
 void finalize(Options& opts) {
   if (opts.state_dir.empty()) opts.state_dir = default_state_dir();
   if (std::error_code ec; std::filesystem::exists(opts.state_dir, ec) && !std::filesystem::is_directory(opts.state_dir, ec))
-    fail_at(opts.origin, "state_dir", "", opts.state_dir, "not a directory");
+    fail_at(opts.origin, "state_dir", "", opts.state_dir, "not a directory" + looked_at(opts.origin, "state_dir", opts.state_dir));
   // Files read at start: each one missing is named now, before anything is created.
   for (const auto& [key, path] : {std::pair{"scenario", &opts.scenario}, std::pair{"control_token_file", &opts.control_token_file}})
     if (!path->empty()) check_readable_file(opts.origin, key, *path);

@@ -25,7 +25,7 @@ SAFE_MODE_STATUS = 10
 
 
 def start_hexapod(factory, mjcf=MJCF):
-    # The command-line --mjcf wins over the config's relative path (which needs the top directory as cwd).
+    # The command-line --mjcf wins over the config's own (hexapod.xml beside it): a test may give another model.
     emu = factory(config=CONFIG, mjcf=mjcf, boot_delay=0.3)
     emu.wait_booted()
     return emu

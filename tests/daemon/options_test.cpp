@@ -349,5 +349,75 @@ TEST(CommandLine, ListCommandsSkipsValidation) {
   EXPECT_TRUE(r.options.list_commands);
 }
 
+// --- paths in a config file: relative to the file's directory -----------------------------------
+
+TEST(ConfigPaths, RelativePathsInAFileAreRelativeToItsDirectory) {
+  Options o;
+  load_config_text("mjcf = \"robot.xml\"\nscenario = \"../s/fall.toml\"\ncontrol_token_file = \"token\"\n"
+                   "state_dir = \"state\"\nrecord = \"runs/r.rec\"\nsniff = \"s.jsonl\"\ntrace = \"t.csv\"\n"
+                   "pty = \"ttyA\"\n[[bus]]\n[[bus]]\nname = \"b\"\nmjcf = \"/abs/arm.xml\"\nsniff = \"-\"\n"
+                   "pty = \"none\"\ntcp = \"127.0.0.1:0\"\n",
+                   "cfg/robots/c.toml", o);
+  EXPECT_EQ(o.scenario, "cfg/s/fall.toml");
+  EXPECT_EQ(o.control_token_file, "cfg/robots/token");
+  EXPECT_EQ(o.state_dir, "cfg/robots/state");
+  EXPECT_EQ(o.record, "cfg/robots/runs/r.rec");
+  ASSERT_EQ(o.buses.size(), 2u);
+  EXPECT_EQ(o.buses[0].mjcf, "cfg/robots/robot.xml");  // the top level's bus keys are every bus's defaults
+  EXPECT_EQ(o.buses[0].sniff, "cfg/robots/s.jsonl");
+  EXPECT_EQ(o.buses[0].trace, "cfg/robots/t.csv");
+  EXPECT_EQ(o.buses[0].pty, "cfg/robots/ttyA");
+  EXPECT_EQ(o.buses[1].mjcf, "/abs/arm.xml") << "an absolute path stays";
+  EXPECT_EQ(o.buses[1].sniff, "-") << "stderr stays";
+  EXPECT_EQ(o.buses[1].pty, "") << "none: no pty";
+  // A file in the working directory: the paths as written.
+  Options here;
+  load_config_text("mjcf = \"robot.xml\"\n", "c.toml", here);
+  EXPECT_EQ(here.buses[0].mjcf, "robot.xml");
+}
+
+TEST(ConfigPaths, TheCommandLinesPathsStayRelativeToTheWorkingDirectory) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lss-options-paths-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "models");
+  std::ofstream(dir / "models" / "robot.xml") << "<mujoco/>";
+  std::ofstream(dir / "models" / "c.toml") << "mjcf = \"robot.xml\"\nstate_dir = \"st\"\n";
+  auto r = cli({"--config", (dir / "models" / "c.toml").string(), "--pty", "none", "--tcp", "127.0.0.1:0"});
+  ASSERT_FALSE(r.exit_code.has_value());
+  EXPECT_EQ(r.options.buses[0].mjcf, (dir / "models" / "robot.xml").string()) << "found beside the file";
+  EXPECT_EQ(r.options.state_dir, (dir / "models" / "st").string());
+  auto c = cli({"--config", (dir / "models" / "c.toml").string(), "--mjcf", "other.xml", "--state-dir", "st2",
+                "--pty", "none", "--tcp", "127.0.0.1:0", "--write-mjcf", "out.xml"});
+  ASSERT_FALSE(c.exit_code.has_value());
+  EXPECT_EQ(c.options.buses[0].mjcf, "other.xml") << "the command line's path as typed";
+  EXPECT_EQ(c.options.state_dir, "st2");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ConfigPaths, AMissingFileIsNamedAsTypedWithThePathLookedAt) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lss-options-missing-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string cfg = (dir / "c.toml").string();
+  std::ofstream(cfg) << "mjcf = \"models/robot.xml\"\n";
+  testing::internal::CaptureStderr();
+  auto r = cli({"--config", cfg, "--pty", "none", "--tcp", "127.0.0.1:0"});
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(err.find(cfg + ": mjcf = \"models/robot.xml\": no such file (looked at " +
+                     (dir / "models" / "robot.xml").string() +
+                     ": a relative path in a config file is relative to the file's directory)"),
+            std::string::npos)
+      << err;
+  // Typed on the command line: named as typed, nothing looked up elsewhere.
+  EXPECT_EQ(error_of([] {
+              Options o;
+              o.buses[0].mjcf = "nowhere.xml";
+              o.origin.clear();
+              o.buses[0].origin["mjcf"] = {"--mjcf", "nowhere.xml"};
+              finalize(o);
+            }),
+            "--mjcf = nowhere.xml: no such file");
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace lss::daemon

@@ -162,6 +162,28 @@ class WriteMjcf(unittest.TestCase):
                           "--write-mjcf", "missing.xml")
         self.assertFalse(os.path.exists(self.path))
 
+    def test_a_config_files_model_is_found_beside_it_from_any_working_directory(self):
+        # models/hexapod.toml says mjcf = "hexapod.xml": relative to the file, not to the cwd.
+        top = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        for cwd, config in ((self.tmp.name, os.path.join(top, "models", "hexapod.toml")),
+                            (os.path.join(top, "tests"), os.path.join("..", "models", "hexapod.toml"))):
+            out = os.path.join(self.tmp.name, "hexapod-written.xml")
+            p = subprocess.run([binary(), *self.base, "--config", config, "--write-mjcf", out], cwd=cwd,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=30)
+            self.assertEqual(p.returncode, 0, "from %s: %s" % (cwd, p.stderr.decode(errors="replace")))
+            joints = {j.get("name") for j in ET.parse(out).getroot().iter("joint") if j.get("name")}
+            self.assertTrue({"J11", "J63"} <= joints, "the hexapod's joints, from %s: %s" % (cwd, sorted(joints)))
+        # A model the file names and that is not beside it: one line naming the key as typed and where it looked.
+        os.makedirs(os.path.join(self.tmp.name, "cfg"))
+        with open(os.path.join(self.tmp.name, "cfg", "c.toml"), "w") as f:
+            f.write('mjcf = "robot.xml"\n')
+        p = subprocess.run([binary(), *self.base, "--config", os.path.join("cfg", "c.toml")], cwd=self.tmp.name,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=30)
+        self.assertEqual(p.returncode, 2)
+        self.assertEqual(p.stderr.decode().strip(),
+                         'lss-emu: error: cfg/c.toml: mjcf = "robot.xml": no such file (looked at cfg/robot.xml: '
+                         "a relative path in a config file is relative to the file's directory)")
+
 
 if __name__ == "__main__":
     unittest.main()
