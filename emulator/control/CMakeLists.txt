@@ -19,6 +19,7 @@ add_library(lss_control STATIC
   world_json.cpp
   schema_json.cpp
   event_stream.cpp
+  stream_connection.cpp
 )
 target_include_directories(lss_control PUBLIC ${LSS_INCLUDE_ROOT})
 target_link_libraries(lss_control

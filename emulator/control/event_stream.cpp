@@ -1,6 +1,6 @@
 // The Server-Sent Events stream of the dashboard (see event_stream.hpp). A
-// client's events are appended to its pending text; one async_write at a time
-// takes it all. State and world events come from per-client timers at fixed
+// client's events go to its StreamConnection (one write in flight, a bounded
+// backlog). State and world events come from per-client timers at fixed
 // deadlines (no drift); sniff records are batched for sniff_batch.
 #include "emulator/control/event_stream.hpp"
 
@@ -10,12 +10,12 @@
 #include <string>
 
 #include <boost/asio/steady_timer.hpp>
-#include <boost/asio/write.hpp>
 
 #include "emulator/control/actions.hpp"
 #include "emulator/control/json.hpp"
 #include "emulator/control/query.hpp"
 #include "emulator/control/raw_http.hpp"
+#include "emulator/control/stream_connection.hpp"
 #include "emulator/control/world_json.hpp"
 #include "emulator/observe/sniff_record.hpp"
 #include "emulator/observe/sniffer.hpp"
@@ -90,16 +90,13 @@ class EventClient : public std::enable_shared_from_this<EventClient> {
 
  private:
   void append(std::string_view event, const std::string& data);
-  void kick();
-  void watch();
   void tick_state();
   void tick_world();
   void on_sniff(const observe::SniffRecord& r);
   void flush_sniff();
   void arm_keepalive();
-  bool over_limit() const { return pending_.size() + writing_.size() > limits_.max_pending_bytes; }
 
-  tcp::socket socket_;
+  tcp::socket socket_;  ///< until start() hands it to conn_
   const StreamBus bus_;
   const StreamRequest req_;
   const EventStreamLimits limits_;
@@ -109,13 +106,11 @@ class EventClient : public std::enable_shared_from_this<EventClient> {
   std::optional<std::uint64_t> subscription_;
   std::string sniff_batch_;  ///< JSON objects, comma-separated, not yet sent
   bool sniff_armed_ = false;
-  std::string pending_, writing_;
-  bool in_flight_ = false;
+  std::shared_ptr<StreamConnection> conn_;
   bool closed_ = false;
   bool dropped_slow_ = false;
   bool wrote_since_keepalive_ = false;
   std::uint64_t next_id_ = 1;
-  char read_buf_[256];
 };
 
 struct EventStreams::Impl : std::enable_shared_from_this<EventStreams::Impl> {
@@ -154,9 +149,16 @@ struct EventStreams::Impl : std::enable_shared_from_this<EventStreams::Impl> {
 };
 
 void EventClient::start() {
-  pending_ =
+  std::weak_ptr<EventClient> weak = weak_from_this();
+  conn_ = std::make_shared<StreamConnection>(std::move(socket_), limits_.max_pending_bytes, [weak](const char* why) {
+    if (auto self = weak.lock()) {
+      if (std::string_view(why) == kReadTooSlowly) self->dropped_slow_ = true;
+      self->drop(why);
+    }
+  });
+  conn_->send(
       "HTTP/1.1 200 OK\r\nServer: lss-emu\r\nContent-Type: text/event-stream\r\nCache-Control: no-cache\r\n"
-      "Connection: close\r\n\r\n";
+      "Connection: close\r\n\r\n");
   // The state first, at once: a page that reconnects is current without waiting a period.
   const auto now = Clock::now();
   next_state_ = now;
@@ -168,51 +170,23 @@ void EventClient::start() {
     auto self = shared_from_this();
     subscription_ = bus_.sniffer->subscribe([self](const observe::SniffRecord& r) { self->on_sniff(r); });
   }
-  kick();
-  watch();
+  conn_->start();
   arm_keepalive();
 }
 
 void EventClient::append(std::string_view event, const std::string& data) {
   if (closed_) return;
-  pending_ += "id: ";
-  pending_ += std::to_string(next_id_++);
-  pending_ += "\nevent: ";
-  pending_ += event;
-  pending_ += "\ndata: ";
-  pending_ += data;
-  pending_ += "\n\n";
+  std::string text;
+  text.reserve(data.size() + event.size() + 40);
+  text += "id: ";
+  text += std::to_string(next_id_++);
+  text += "\nevent: ";
+  text += event;
+  text += "\ndata: ";
+  text += data;
+  text += "\n\n";
   wrote_since_keepalive_ = true;
-  if (over_limit()) {
-    dropped_slow_ = true;
-    drop("its backlog passed the limit (it read too slowly)");
-    return;
-  }
-  kick();
-}
-
-void EventClient::kick() {
-  if (in_flight_ || closed_ || pending_.empty()) return;
-  writing_.swap(pending_);
-  pending_.clear();
-  in_flight_ = true;
-  asio::async_write(socket_, asio::buffer(writing_), [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
-    self->in_flight_ = false;
-    self->writing_.clear();
-    if (ec) {
-      self->drop("it went away");
-      return;
-    }
-    self->kick();
-  });
-}
-
-void EventClient::watch() {
-  // A client sends nothing after its request: a read that ends means it left.
-  socket_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
-    if (ec) self->drop("it went away");
-    else self->watch();
-  });
+  conn_->send(text);  // past the bound the connection drops this client (drop() runs)
 }
 
 void EventClient::tick_state() {
@@ -256,9 +230,9 @@ void EventClient::on_sniff(const observe::SniffRecord& r) {
   if (closed_) return;
   if (!sniff_batch_.empty()) sniff_batch_ += ',';
   sniff_batch_ += observe::to_json_line(r);
-  if (sniff_batch_.size() + pending_.size() + writing_.size() > limits_.max_pending_bytes) {
+  if (sniff_batch_.size() + conn_->backlog() > conn_->max_backlog()) {
     dropped_slow_ = true;
-    drop("its backlog passed the limit (it read too slowly)");
+    drop(kReadTooSlowly);
     return;
   }
   if (sniff_armed_) return;
@@ -285,15 +259,7 @@ void EventClient::arm_keepalive() {
   keepalive_timer_.expires_after(limits_.keepalive);
   keepalive_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
     if (ec || self->closed_) return;
-    if (!self->wrote_since_keepalive_) {
-      self->pending_ += ": keepalive\n\n";
-      if (self->over_limit()) {
-        self->dropped_slow_ = true;
-        self->drop("its backlog passed the limit (it read too slowly)");
-        return;
-      }
-      self->kick();
-    }
+    if (!self->wrote_since_keepalive_ && !self->conn_->send(": keepalive\n\n")) return;  // dropped
     self->wrote_since_keepalive_ = false;
     self->arm_keepalive();
   });
@@ -305,11 +271,9 @@ void EventClient::drop(const char* why) {
   if (subscription_ && bus_.sniffer != nullptr) bus_.sniffer->unsubscribe(*subscription_);
   subscription_.reset();
   for (auto* t : {&state_timer_, &world_timer_, &sniff_timer_, &keepalive_timer_}) t->cancel();
+  if (conn_) conn_->close();
   boost::system::error_code ignored;
-  socket_.shutdown(tcp::socket::shutdown_both, ignored);
-  socket_.close(ignored);
-  pending_.clear();
-  pending_.shrink_to_fit();
+  socket_.close(ignored);  // stopped before start()
   sniff_batch_.clear();
   sniff_batch_.shrink_to_fit();
   control_logger()->info("[{}] event stream closed: {}", bus_.target->name(), why);

@@ -1,18 +1,17 @@
 // GET /metrics and GET /v1/sniff: routes the server hands whole connections
 // to. Everything runs on the daemon's one io thread (the bus's too), so a
 // sniffer line goes from the bus to a listener's buffer without locking; each
-// listener has one write in flight and a bounded backlog.
+// listener is a StreamConnection: one write in flight and a bounded backlog.
 #include "emulator/control/observe_routes.hpp"
 
 #include <list>
 #include <string>
 #include <vector>
 
-#include <boost/asio/write.hpp>
-
 #include "emulator/control/actions.hpp"
 #include "emulator/control/query.hpp"
 #include "emulator/control/raw_http.hpp"
+#include "emulator/control/stream_connection.hpp"
 #include "emulator/daemon/app.hpp"
 #include "emulator/observe/metrics.hpp"
 #include "emulator/observe/sniff_record.hpp"
@@ -34,18 +33,13 @@ class SniffListener : public std::enable_shared_from_this<SniffListener> {
   void drop(const char* why);
 
  private:
-  void kick();
-  void watch();
-
-  tcp::socket socket_;
+  tcp::socket socket_;  ///< until start() hands it to conn_
   const bool chunked_;
   const std::size_t max_pending_;
   std::weak_ptr<ObserveRoutes::Impl> owner_;
   std::vector<std::pair<observe::Sniffer*, std::uint64_t>> subscriptions_;
-  std::string pending_, writing_;
-  bool in_flight_ = false;
+  std::shared_ptr<StreamConnection> conn_;
   bool closed_ = false;
-  char read_buf_[256];
 };
 
 struct ObserveRoutes::Impl : std::enable_shared_from_this<ObserveRoutes::Impl> {
@@ -101,15 +95,18 @@ struct ObserveRoutes::Impl : std::enable_shared_from_this<ObserveRoutes::Impl> {
 };
 
 void SniffListener::start(std::vector<observe::Sniffer*> sniffers) {
-  pending_ = std::string("HTTP/1.1 200 OK\r\nServer: lss-emu\r\nContent-Type: application/x-ndjson\r\n") +
-             "Cache-Control: no-store\r\n" + (chunked_ ? "Transfer-Encoding: chunked\r\n" : "Connection: close\r\n") +
-             "\r\n";
+  std::weak_ptr<SniffListener> weak = weak_from_this();
+  conn_ = std::make_shared<StreamConnection>(std::move(socket_), max_pending_, [weak](const char* why) {
+    if (auto self = weak.lock()) self->drop(why);
+  });
+  conn_->send(std::string("HTTP/1.1 200 OK\r\nServer: lss-emu\r\nContent-Type: application/x-ndjson\r\n") +
+              "Cache-Control: no-store\r\n" + (chunked_ ? "Transfer-Encoding: chunked\r\n" : "Connection: close\r\n") +
+              "\r\n");
   for (observe::Sniffer* s : sniffers) {
     auto self = shared_from_this();
     subscriptions_.emplace_back(s, s->subscribe([self](const observe::SniffRecord& r) { self->push(r); }));
   }
-  kick();
-  watch();
+  conn_->start();
 }
 
 void SniffListener::push(const observe::SniffRecord& r) {
@@ -119,43 +116,10 @@ void SniffListener::push(const observe::SniffRecord& r) {
   if (chunked_) {
     char size[16];
     std::snprintf(size, sizeof size, "%zx\r\n", line.size());
-    pending_ += size;
-    pending_ += line;
-    pending_ += "\r\n";
-  } else {
-    pending_ += line;
+    line.insert(0, size);
+    line += "\r\n";
   }
-  if (pending_.size() > max_pending_) {
-    drop("it read too slowly");
-    return;
-  }
-  kick();
-}
-
-void SniffListener::kick() {
-  if (in_flight_ || closed_ || pending_.empty()) return;
-  writing_.swap(pending_);
-  pending_.clear();
-  in_flight_ = true;
-  asio::async_write(socket_, asio::buffer(writing_),
-                    [self = shared_from_this()](const boost::system::error_code& ec, std::size_t) {
-                      self->in_flight_ = false;
-                      self->writing_.clear();
-                      if (ec) {
-                        self->drop("it went away");
-                        return;
-                      }
-                      self->kick();
-                    });
-}
-
-void SniffListener::watch() {
-  // A listener sends nothing after its request: a read that ends means it left.
-  socket_.async_read_some(asio::buffer(read_buf_), [self = shared_from_this()](const boost::system::error_code& ec,
-                                                                               std::size_t) {
-    if (ec) self->drop("it went away");
-    else self->watch();
-  });
+  conn_->send(line);  // past the bound the connection drops this listener (drop() runs)
 }
 
 void SniffListener::drop(const char* why) {
@@ -163,9 +127,9 @@ void SniffListener::drop(const char* why) {
   closed_ = true;
   for (auto& [sniffer, handle] : subscriptions_) sniffer->unsubscribe(handle);
   subscriptions_.clear();
+  if (conn_) conn_->close();
   boost::system::error_code ignored;
-  socket_.shutdown(tcp::socket::shutdown_both, ignored);
-  socket_.close(ignored);
+  socket_.close(ignored);  // stopped before start()
   control_logger()->info("sniff stream closed: {}", why);
   if (auto owner = owner_.lock()) owner->forget(this);  // may release the last reference: nothing after this
 }

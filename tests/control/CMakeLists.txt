@@ -4,4 +4,5 @@
 lss_add_unit_test(control_tests
   SOURCES json_test.cpp api_test.cpp scenario_test.cpp server_test.cpp auth_test.cpp bus_target_test.cpp
           fault_table_test.cpp assets_test.cpp dashboard_api_test.cpp event_stream_test.cpp
+          stream_connection_test.cpp
   LIBS lss_control lss_physics)
