@@ -1,6 +1,7 @@
 // Options <-> JSON for the record header (see record_options.hpp): the values'
-// conversions (enums, the horn load, a servo entry), then the walk over the
-// options table that writes and reads each recorded option's field.
+// conversions (enums; a horn load and a servo entry from their key tables),
+// then the walk over the options table that writes and reads each recorded
+// option's field.
 #include "emulator/observe/record_options.hpp"
 
 #include <type_traits>
@@ -17,22 +18,50 @@ NLOHMANN_JSON_SERIALIZE_ENUM(Timing, {{Timing::Real, "real"}, {Timing::Fast, "fa
 
 namespace lss::daemon {
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(LoadOptions, inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity)
+// A horn load and a servo entry: each key of their tables (load_keys(),
+// servo_keys()) under its name; an optional field that is empty is null.
+namespace {
 
-void to_json(nlohmann::json& j, const ServoOptions& s) {
-  j = {{"id", s.id}, {"model", s.model}, {"eeprom", s.eeprom}, {"joint", s.joint}};
-  j["serial"] = s.serial ? nlohmann::json(*s.serial) : nlohmann::json();
-  j["load"] = s.load ? nlohmann::json(*s.load) : nlohmann::json();
+template <class T>
+nlohmann::json value_json(const T& v) {
+  return v;
+}
+template <class T>
+nlohmann::json value_json(const std::optional<T>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json();
+}
+template <class T>
+void value_from_json(const nlohmann::json& j, T& v) {
+  j.get_to(v);
+}
+template <class T>
+void value_from_json(const nlohmann::json& j, std::optional<T>& v) {
+  if (j.is_null())
+    v.reset();
+  else
+    v = j.get<T>();
 }
 
-void from_json(const nlohmann::json& j, ServoOptions& s) {
-  s.id = j.value("id", s.id);
-  s.model = j.value("model", s.model);
-  s.eeprom = j.value("eeprom", s.eeprom);
-  s.joint = j.value("joint", s.joint);
-  if (j.contains("serial") && !j["serial"].is_null()) s.serial = j["serial"].get<std::uint32_t>();
-  if (j.contains("load") && !j["load"].is_null()) s.load = j["load"].get<LoadOptions>();
+template <class Owner, class Keys>
+void keys_to_json(nlohmann::json& j, const Owner& o, const Keys& keys) {
+  j = nlohmann::json::object();
+  for (const auto& k : keys) std::visit([&](auto member) { j[std::string(k.key)] = value_json(o.*member); }, k.field);
 }
+
+template <class Owner, class Keys>
+void keys_from_json(const nlohmann::json& j, Owner& o, const Keys& keys) {
+  if (!j.is_object()) throw nlohmann::json::type_error::create(302, "expected an object", &j);
+  for (const auto& k : keys)
+    if (auto it = j.find(std::string(k.key)); it != j.end())
+      std::visit([&](auto member) { value_from_json(*it, o.*member); }, k.field);
+}
+
+}  // namespace
+
+void to_json(nlohmann::json& j, const LoadOptions& l) { keys_to_json(j, l, load_keys()); }
+void from_json(const nlohmann::json& j, LoadOptions& l) { keys_from_json(j, l, load_keys()); }
+void to_json(nlohmann::json& j, const ServoOptions& s) { keys_to_json(j, s, servo_keys()); }
+void from_json(const nlohmann::json& j, ServoOptions& s) { keys_from_json(j, s, servo_keys()); }
 
 }  // namespace lss::daemon
 

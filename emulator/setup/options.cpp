@@ -95,48 +95,61 @@ std::string as_output_path(const Input& in) {
 
 // --- the structured values of a file: a horn load, a [[servo]] entry ---------------------------
 
-struct LoadField {
+// The keys of a horn load, one row each: the field it sets (the record writes
+// it under the key) and, for a number, its range.
+struct LoadRow {
   std::string_view key;
-  double LoadOptions::*field;
-  double max;
-  std::string_view unit;
+  LoadField field;
+  double max = 0.0;
+  std::string_view unit{};
 };
-constexpr std::array<LoadField, 4> kLoadFields = {{{"inertia_kg_m2", &LoadOptions::inertia_kg_m2, 1.0, "kg·m²"},
-                                                   {"mass_kg", &LoadOptions::mass_kg, 10.0, "kg"},
-                                                   {"arm_m", &LoadOptions::arm_m, 1.0, "m"},
-                                                   {"friction_nm", &LoadOptions::friction_nm, 10.0, "N·m"}}};
+constexpr std::array<LoadRow, 5> kLoadFields = {{{"inertia_kg_m2", &LoadOptions::inertia_kg_m2, 1.0, "kg·m²"},
+                                                 {"mass_kg", &LoadOptions::mass_kg, 10.0, "kg"},
+                                                 {"arm_m", &LoadOptions::arm_m, 1.0, "m"},
+                                                 {"friction_nm", &LoadOptions::friction_nm, 10.0, "N·m"},
+                                                 {"gravity", &LoadOptions::gravity}}};
 
 LoadOptions parse_load(const Input& in, LoadOptions base) {
   for (const auto& [k, v] : as_table(in)) {
     const std::string key = normalize_key(k.str());
     const Input e = in.child(k.str(), v);
-    auto f = std::find_if(kLoadFields.begin(), kLoadFields.end(), [&](const LoadField& lf) { return lf.key == key; });
-    if (f != kLoadFields.end()) {
-      double x = as_number(e);
-      if (x < 0 || x > f->max) e.fail("expected 0 to " + node_text(toml::value<double>(f->max)) + " " + std::string(f->unit));
-      base.*(f->field) = x;
-    } else if (key == "gravity") {
-      base.gravity = as_bool(e);
-    } else {
+    auto f = std::find_if(kLoadFields.begin(), kLoadFields.end(), [&](const LoadRow& lf) { return lf.key == key; });
+    if (f == kLoadFields.end()) {
       std::vector<std::string_view> keys;
       for (const auto& lf : kLoadFields) keys.push_back(lf.key);
-      keys.push_back("gravity");
       e.fail("unknown key (known: " + join(keys) + ")");
     }
+    std::visit(
+        [&](auto member) {
+          if constexpr (std::is_same_v<decltype(member), double LoadOptions::*>) {
+            const double x = as_number(e);
+            if (x < 0 || x > f->max)
+              e.fail("expected 0 to " + node_text(toml::value<double>(f->max)) + " " + std::string(f->unit));
+            base.*member = x;
+          } else {
+            static_assert(std::is_same_v<decltype(member), bool LoadOptions::*>, "a load field of a new type: read it here");
+            base.*member = as_bool(e);
+          }
+        },
+        f->field);
   }
   return base;
 }
 
-// The keys of a [[servo]] entry, one row each.
-struct ServoField {
+// The keys of a [[servo]] entry, one row each: the function that checks and
+// stores its value, and the field it sets (the record writes it under the key).
+struct ServoRow {
   std::string_view key;
   void (*read)(const Input& e, ServoOptions& s);
+  ServoField field;
 };
-constexpr std::array<ServoField, 6> kServoFields = {{
-    {"id", [](const Input& e, ServoOptions& s) { s.id = static_cast<std::uint8_t>(in_range(e, as_int(e), 0, max_bus_id())); }},
-    {"model", [](const Input& e, ServoOptions& s) { s.model = as_model(e); }},
+constexpr std::array<ServoRow, 6> kServoFields = {{
+    {"id", [](const Input& e, ServoOptions& s) { s.id = static_cast<std::uint8_t>(in_range(e, as_int(e), 0, max_bus_id())); },
+     &ServoOptions::id},
+    {"model", [](const Input& e, ServoOptions& s) { s.model = as_model(e); }, &ServoOptions::model},
     {"serial",
-     [](const Input& e, ServoOptions& s) { s.serial = static_cast<std::uint32_t>(in_range(e, as_int(e), 1, 2'000'000'000)); }},
+     [](const Input& e, ServoOptions& s) { s.serial = static_cast<std::uint32_t>(in_range(e, as_int(e), 1, 2'000'000'000)); },
+     &ServoOptions::serial},
     {"eeprom",
      [](const Input& e, ServoOptions& s) {
        for (const auto& [ek, ev] : as_table(e)) {
@@ -146,14 +159,26 @@ constexpr std::array<ServoField, 6> kServoFields = {{
            ee.fail("unknown EEPROM key (known: " + join(keys) + ")");
          s.eeprom[std::string(ek.str())] = static_cast<std::int32_t>(in_range(ee, as_int(ee), INT32_MIN, INT32_MAX));
        }
-     }},
-    {"load", [](const Input& e, ServoOptions& s) { s.load = parse_load(e, LoadOptions{}); }},
+     },
+     &ServoOptions::eeprom},
+    {"load", [](const Input& e, ServoOptions& s) { s.load = parse_load(e, LoadOptions{}); }, &ServoOptions::load},
     {"joint",
      [](const Input& e, ServoOptions& s) {
        s.joint = as_string(e);
        if (s.joint.empty()) e.fail("a joint name (empty: leave the key out for lss_<id>)");
-     }},
+     },
+     &ServoOptions::joint},
 }};
+
+// Every row names its field (a row added without one does not compile).
+template <class Rows>
+consteval bool every_row_has_its_field(const Rows& rows) {
+  for (const auto& r : rows)
+    if (std::visit([](auto member) { return member == nullptr; }, r.field)) return false;
+  return true;
+}
+static_assert(every_row_has_its_field(kLoadFields), "a row of kLoadFields needs its &LoadOptions::field");
+static_assert(every_row_has_its_field(kServoFields), "a row of kServoFields needs its &ServoOptions::field");
 
 ServoOptions parse_servo(const Input& in) {
   ServoOptions s;
@@ -161,7 +186,7 @@ ServoOptions parse_servo(const Input& in) {
   for (const auto& [k, v] : as_table(in)) {
     const std::string key = normalize_key(k.str());
     const Input e = in.child(k.str(), v);
-    auto f = std::find_if(kServoFields.begin(), kServoFields.end(), [&](const ServoField& sf) { return sf.key == key; });
+    auto f = std::find_if(kServoFields.begin(), kServoFields.end(), [&](const ServoRow& sf) { return sf.key == key; });
     if (f == kServoFields.end()) {
       std::vector<std::string_view> keys;
       for (const auto& sf : kServoFields) keys.push_back(sf.key);
@@ -422,6 +447,24 @@ std::string file_keys_text(bool bus_keys) {
 }
 
 }  // namespace
+
+std::span<const LoadKey> load_keys() {
+  static const auto keys = [] {
+    std::array<LoadKey, kLoadFields.size()> out{};
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = {kLoadFields[i].key, kLoadFields[i].field};
+    return out;
+  }();
+  return keys;
+}
+
+std::span<const ServoKey> servo_keys() {
+  static const auto keys = [] {
+    std::array<ServoKey, kServoFields.size()> out{};
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = {kServoFields[i].key, kServoFields[i].field};
+    return out;
+  }();
+  return keys;
+}
 
 std::span<const OptionKey> option_keys() {
   static const std::vector<OptionKey> keys = [] {

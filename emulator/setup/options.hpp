@@ -138,6 +138,28 @@ using OptionField = std::variant<std::string Options::*, bool Options::*, std::u
                                  std::vector<std::uint8_t> BusOptions::*, LoadOptions BusOptions::*,
                                  std::vector<ServoOptions> BusOptions::*>;
 
+/// The field of a horn load a `load = {...}` key sets, and of a servo entry a
+/// `[[servo]]` key sets: the record writes each under its key (the tables of
+/// load_keys() and servo_keys()), so a key added there is recorded too.
+using LoadField = std::variant<double LoadOptions::*, bool LoadOptions::*>;
+using ServoField = std::variant<std::uint8_t ServoOptions::*, std::string ServoOptions::*,
+                                std::optional<std::uint32_t> ServoOptions::*, servo::EepromImage ServoOptions::*,
+                                std::optional<LoadOptions> ServoOptions::*>;
+/// One key of a horn load (`load = { mass_kg = 0.1 }`) and the field it sets.
+struct LoadKey {
+  std::string_view key;
+  LoadField field;
+};
+/// One key of a `[[servo]]` entry and the field it sets.
+struct ServoKey {
+  std::string_view key;
+  ServoField field;
+};
+/// The keys of a horn load, in table order.
+std::span<const LoadKey> load_keys();
+/// The keys of a `[[servo]]` entry, in table order.
+std::span<const ServoKey> servo_keys();
+
 /// The struct a field of OptionField belongs to: Options or BusOptions.
 template <class Member>
 struct field_owner;

@@ -1,13 +1,15 @@
 // The record's header keeps what the options table says it keeps: every row
-// of the table that records a field round-trips a changed value through a
-// record's header line (so an option added to the table is replayed with
-// nothing added to record_options.*), the options a replay does without are
+// of the table that records a field, and every key of a [[servo]] entry and of
+// a horn load, round-trips a changed value through a record's header line (so
+// an option added to the tables is replayed with nothing added to
+// record_options.*), the options a replay does without are
 // not written, and a header written before the table drove the record (the
 // same members, plus two the table no longer records) still loads as it was.
 #include "emulator/observe/record_options.hpp"
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -93,6 +95,55 @@ TEST(RecordOptions, EveryRecordedOptionOfTheTableRoundTripsThroughARecord) {
         k.record.field);
   }
   EXPECT_GE(recorded, 20);  // the table's rows are seen (the seed, the IDs, the MJCF, ...)
+}
+
+servo::EepromImage changed(servo::EepromImage v) {
+  v["led"] = 5;
+  return v;
+}
+template <class T>
+std::optional<T> changed(const std::optional<T>& v) {
+  return changed(v.value_or(T{}));
+}
+
+// Every key of a [[servo]] entry and of a horn load (their own tables in the
+// options) is recorded too: one servo with that field changed, through a record.
+TEST(RecordOptions, EveryServoAndLoadKeyRoundTripsThroughARecord) {
+  for (const daemon::ServoKey& k : daemon::servo_keys()) {
+    std::visit(
+        [&](auto member) {
+          daemon::Options o;
+          daemon::ServoOptions s;
+          s.*member = changed(s.*member);
+          o.buses.front().servos = {s};
+          const nlohmann::json header = options_to_json(o);
+          const nlohmann::json& written = header.at("buses").at(0).at("servos").at(0);
+          ASSERT_TRUE(written.contains(std::string(k.key))) << k.key;
+          daemon::Options unchanged;
+          unchanged.buses.front().servos = {daemon::ServoOptions{}};
+          EXPECT_NE(written.at(std::string(k.key)),
+                    options_to_json(unchanged).at("buses").at(0).at("servos").at(0).at(std::string(k.key)))
+              << k.key << ": a changed value is not written";
+          EXPECT_EQ(options_to_json(through_a_record(o)), header) << k.key;
+        },
+        k.field);
+  }
+  const daemon::Options defaults;
+  const nlohmann::json default_load = options_to_json(defaults).at("buses").at(0).at("load");
+  for (const daemon::LoadKey& k : daemon::load_keys()) {
+    std::visit(
+        [&](auto member) {
+          daemon::Options o;
+          o.buses.front().load.*member = changed(o.buses.front().load.*member);
+          const nlohmann::json header = options_to_json(o);
+          EXPECT_NE(header.at("buses").at(0).at("load").at(std::string(k.key)), default_load.at(std::string(k.key)))
+              << k.key << ": a changed value is not written";
+          EXPECT_EQ(options_to_json(through_a_record(o)), header) << k.key;
+        },
+        k.field);
+  }
+  EXPECT_GE(daemon::servo_keys().size(), 6u);  // id, model, serial, eeprom, load, joint, ...
+  EXPECT_GE(daemon::load_keys().size(), 5u);   // inertia_kg_m2, mass_kg, arm_m, friction_nm, gravity, ...
 }
 
 TEST(RecordOptions, WhatAReplayDoesWithoutIsNotWrittenAndSaysWhy) {
