@@ -4,7 +4,9 @@
 // default, and the function that checks and stores a value. The CLI11 binding,
 // the TOML loader, the key lists of "unknown key" messages and --help all walk
 // that table. Every message has the shape "<where> = <value>: <problem>", where
-// <where> is what the user wrote: "--tcp", or "c.toml: bus[1].tcp".
+// <where> is what the user wrote: "--tcp", or "c.toml: bus[1].tcp". A relative
+// path written in a config file is relative to the file's directory (as_path);
+// on the command line, to the working directory.
 //
 // Adding an option: add a field to Options or BusOptions (options.hpp) and one
 // row to kOptions (bus rows set `bus`, the others `top`, and every row `record`:
