@@ -101,6 +101,17 @@ TimeUs Bus::output_run_end_us(TimeUs from_us, TimeUs within_us) const {
 }
 std::size_t Bus::host_bytes_in_flight() const { return impl_->host_rx.size(); }
 bool Bus::wire_idle() const { return impl_->host_rx.empty() && impl_->line.empty(); }
+std::int64_t Bus::host_mark() const { return std::max(impl_->now, impl_->host_line_free); }
+bool Bus::answered(std::int64_t mark) const {
+  const Impl& m = *impl_;
+  if (m.now < mark) return false;
+  for (const auto& tx : m.line)
+    if (tx.source >= 0 && tx.query_end <= mark) return false;
+  for (const auto& held : m.slot_held)
+    for (const auto& r : held)
+      if (r.query_end <= mark) return false;
+  return true;
+}
 void Bus::set_output_sink(OutputSink sink) { impl_->sink = std::move(sink); }
 const BusConfig& Bus::config() const { return impl_->config; }
 const BusCounters& Bus::counters() const { return impl_->counters; }

@@ -259,6 +259,16 @@ class Bus {
   /// No host byte is in flight and no reply (or noise byte) is queued or being sent.
   bool wire_idle() const;
 
+  /// A mark of the host bytes written so far: where the last of them ends on
+  /// the host line (an opaque value for answered()).
+  std::int64_t host_mark() const;
+  /// Every query that ended on the host line at or before `mark` (host_mark()
+  /// then) has been heard and every reply to it has left the wire: the bus has
+  /// reached the mark and no such reply is queued, held or being sent. Replies
+  /// to later bytes (other hosts') do not count. What the pty waits for after
+  /// its last client closed (io::PtyEndpoint::set_mark_fn).
+  bool answered(std::int64_t mark) const;
+
   /// Where reply bytes go (every endpoint sees every reply: the io layer fans out).
   void set_output_sink(OutputSink sink);
 

@@ -93,6 +93,7 @@ struct Tx {
   std::uint64_t seq = 0;
   int source = 0;          ///< slot index, or a negative number per noise fault
   Ticks start = 0;         ///< first bit on the wire
+  Ticks query_end = 0;     ///< a reply: the last byte of the query it answers (Bus::answered)
   std::uint32_t baud = 0;
   std::string bytes;
   std::vector<bool> absorbed;  ///< merged into an overlapping byte of another transmitter

@@ -94,6 +94,7 @@ bool Bus::Impl::transmit(std::size_t i, std::string_view meant, std::string_view
   Tx tx;
   tx.seq = next_tx_seq++;
   tx.source = static_cast<int>(i);
+  tx.query_end = query_end;
   tx.start = std::max(ready, s.tx_free);
   // A reply to a later frame of a group line waits for the replies to the
   // earlier frames: each query of the line is answered in order, as

@@ -96,6 +96,7 @@ struct BusRuntime {
 void host_input(BusRuntime& rt, std::span<const std::uint8_t> bytes, std::uint32_t baud) {
   rt.driver->host_input(bytes, baud);
   rt.gate.update(rt.bus->host_bytes_in_flight());
+  if (rt.pty) rt.pty->recheck();  // fast timing answers at once
 }
 
 /// Now, as ISO-8601 UTC to the second.
@@ -267,6 +268,7 @@ class Daemon final : public App {
     rt.driver->set_after_advance([raw](TimeUs) {
       raw->event_log->flush();
       raw->gate.update(raw->bus->host_bytes_in_flight());  // the line drained: parked endpoints resume
+      if (raw->pty) raw->pty->recheck();  // a closed pty client's replies may all be out: the next one reads on
     });
     attach_observers(rt);
   }
@@ -286,6 +288,10 @@ class Daemon final : public App {
       throw StartupError(e.what());
     }
     rt.pty->set_gate(&rt.gate);
+    rt.pty->set_mark_fn([raw] {
+      const std::int64_t mark = raw->bus->host_mark();
+      return [raw, mark] { return raw->bus->answered(mark); };
+    });
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
     subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt.pty->slave_path(), bo.baud);
   }

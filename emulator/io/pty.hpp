@@ -1,7 +1,9 @@
 // The pty endpoint of a bus: a pseudo-terminal in raw mode whose slave side is
 // reachable through a stable symlink (e.g. /tmp/ttyLSS0), so host software opens
 // it like a USB serial adapter. It only moves bytes: input to a callback, output
-// written without ever blocking (what the pty cannot take is dropped).
+// written without ever blocking (what the pty cannot take is dropped). Clients
+// come and go (shared/DESIGN.md "The host line"): what one wrote before it
+// closed goes on the wire, and the replies to it never reach the next client.
 #pragma once
 
 #include <array>
@@ -10,6 +12,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include <spdlog/logger.h>
 
@@ -37,6 +40,22 @@ class PtyEndpoint {
   /// Reads only while `gate` admits (host-line back-pressure); nullptr: always.
   /// The gate must outlive the endpoint. Set before start().
   void set_gate(HostLineGate* gate) { gate_ = gate; }
+  /// Whether every reply to the host bytes handed on so far has left the wire.
+  using AnsweredFn = std::function<bool()>;
+  /// Asked when the last client has closed, once what it wrote was handed on
+  /// (on_input): returns the test of "all of that answered" (Bus::host_mark,
+  /// Bus::answered). Until it holds, output is dropped (replies to a client
+  /// gone) and the next client's bytes wait in the tty, so replies to them
+  /// come after and only they reach it; recheck() asks again. Unset: no wait
+  /// (a reply due after the close may reach a client that opened meanwhile).
+  /// Set before start().
+  void set_mark_fn(std::function<AnsweredFn()> fn) { mark_fn_ = std::move(fn); }
+  /// Told by the owner when the bus advanced or took bytes: the replies a
+  /// closed client left due may all be out now (cheap when none are).
+  void recheck();
+  /// Longest wait for them: a backstop (replies held for a broadcast line
+  /// that never ends), not a timing anybody should meet.
+  static constexpr int kAnsweredCapMs = 1000;
   /// Starts reading host bytes (and watching clients come and go).
   void start();
   /// Writes to the host without blocking. Bytes are dropped when no client has
@@ -52,9 +71,13 @@ class PtyEndpoint {
   /// Baud currently set on the tty by the host (or initial_baud).
   std::uint32_t host_baud() const;
   /// Clients holding the slave open now (inotify), or -1 when that cannot be known.
-  int clients_open() const { return clients_known_ ? clients_open_ : -1; }
+  int clients_open() const;
   /// Bytes dropped: nobody had the pty open, or its buffer was full.
   std::uint64_t dropped_bytes() const { return dropped_bytes_; }
+  /// Sessions so far: times the pty went from no client to one.
+  std::uint64_t sessions() const { return sessions_; }
+  /// The last client left and replies to what it wrote may still be due.
+  bool awaiting_replies() const { return muted_; }
 
  private:
   void read_some();
@@ -63,8 +86,20 @@ class PtyEndpoint {
   /// parks until the gate resumes it.
   void read_now(bool granted = false);
   void watch_clients();
-  void drain_client_events();
-  void handle_client_events(const char* buf, std::size_t n);
+  /// Reads the queued open/close events into pending_ (one non-blocking read when there are none).
+  void read_client_events();
+  /// Applies pending_ in order (never from send(): a close hands bytes on).
+  void apply_client_events();
+  /// Whether output now would reach a client of the current session, pending_ counted.
+  bool output_reaches_a_client() const;
+  /// The last client closed: what it wrote goes on (gate or not), then it counts.
+  void end_session();
+  /// Among the events after the close being applied: the session the last
+  /// client still open belongs to, if it wrote (0: none, or it did not write).
+  std::uint64_t last_session_wrote() const;
+  void stop_awaiting();
+  /// Hands on carry_ when it is the current session's and nothing is awaited.
+  void feed_carry();
 
   std::string link_path_;
   std::string slave_path_;
@@ -77,6 +112,16 @@ class PtyEndpoint {
   int slave_fd_ = -1;  // our own, so a client's close never turns into EIO on the master
   asio::posix::stream_descriptor master_;
   asio::posix::stream_descriptor inotify_;
+  std::function<AnsweredFn()> mark_fn_;
+  AnsweredFn answered_;            // while muted_: the replies to the last session are out
+  asio::steady_timer answered_cap_;
+  bool muted_ = false;             // the last client left, replies to it may be due: output dropped
+  bool read_parked_ = false;       // reading waits for muted_ to end
+  std::vector<std::uint32_t> pending_;  // inotify masks read, not applied yet
+  std::size_t applied_ = 0;             // of pending_, while apply_client_events runs
+  std::string carry_;  // a later client's bytes, read with the last one's (end_session)
+  std::uint64_t carry_session_ = 0;  // the session they belong to
+  std::uint64_t sessions_ = 0;
   int clients_open_ = 0;
   bool clients_known_ = false;  // inotify watch in place and no event lost
   bool dropping_ = false;

@@ -234,6 +234,114 @@ TEST(Pty, RepliesTheLastClientLeftUnreadAreDiscardedWhenItCloses) {
   ::close(b);
 }
 
+// Issue 24: a daemon running late finds a client's bytes, its close and the
+// next client's open all queued. The bytes are heard before the close counts,
+// their reply goes nowhere, and the next client reads only its own.
+TEST(Pty, BytesAClientWroteBeforeClosingAreHeardBeforeItsCloseCounts) {
+  TempDir dir;
+  asio::io_context io;
+  std::string heard;
+  PtyEndpoint* self = nullptr;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [&](std::span<const std::uint8_t> b, std::uint32_t) {
+    heard.append(b.begin(), b.end());
+    if (heard.ends_with("#3QD\r")) self->send(bytes_of("*3QD0\r"));  // answered at once (fast timing)
+    if (heard.ends_with("#2QID\r")) self->send(bytes_of("*2QID2\r"));
+  });
+  self = &pty;
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  ASSERT_EQ(::write(a, "#3QD\r", 5), 5);
+  ::close(a);
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);  // before the loop ran at all
+  ASSERT_GE(b, 0);
+  for (int i = 0; i < 200 && heard.empty(); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 20; ++i) io.poll();
+  EXPECT_EQ(heard, "#3QD\r");
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads the reply to the one that left";
+  ASSERT_EQ(::write(b, "#2QID\r", 6), 6);
+  for (int i = 0; i < 200 && !readable(b, 0); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  char buf[64] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(b, buf, sizeof buf), 0))), "*2QID2\r");
+  EXPECT_EQ(pty.sessions(), 2u);
+  ::close(b);
+}
+
+// The kernel merges the two clients' bytes when the next one wrote before any
+// was read: its last line is its own (answered, to it), the rest the last one's.
+TEST(Pty, TheNextClientsLineReadWithTheLastClientsBytesIsAnsweredToIt) {
+  TempDir dir;
+  asio::io_context io;
+  std::vector<std::string> reads;
+  PtyEndpoint* self = nullptr;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [&](std::span<const std::uint8_t> b, std::uint32_t) {
+    reads.emplace_back(b.begin(), b.end());
+    if (reads.back().ends_with("#3QD\r")) self->send(bytes_of("*3QD0\r"));
+    if (reads.back().ends_with("#2QID\r")) self->send(bytes_of("*2QID2\r"));
+  });
+  self = &pty;
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  ASSERT_EQ(::write(a, "#1QD\r#3QD\r", 10), 10);
+  ::close(a);
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(b, 0);
+  ASSERT_EQ(::write(b, "#2QID\r", 6), 6);  // all before the loop ran
+  for (int i = 0; i < 200 && !readable(b, 0); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(reads.size(), 2u);
+  EXPECT_EQ(reads[0], "#1QD\r#3QD\r");  // the last client's, heard first
+  EXPECT_EQ(reads[1], "#2QID\r");
+  char buf[64] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(b, buf, sizeof buf), 0))), "*2QID2\r");
+  ::close(b);
+}
+
+// Under real timing the replies to what the last client wrote are still due
+// when its close is seen: they are dropped, and the next client's bytes wait
+// in the tty until they are all out (then its own replies are the only ones).
+TEST(Pty, RepliesStillDueWhenTheLastClientClosedAreDroppedAndTheNextClientWaitsForThem) {
+  TempDir dir;
+  asio::io_context io;
+  std::string heard;
+  bool answered = true;
+  PtyEndpoint pty(io, (dir / "tty").string(), 115200, quiet(), [&](std::span<const std::uint8_t> b, std::uint32_t) {
+    heard.append(b.begin(), b.end());
+    answered = false;  // replies to them are due
+  });
+  int marks = 0;
+  pty.set_mark_fn([&] {
+    ++marks;
+    return [&] { return answered; };
+  });
+  pty.start();
+  int a = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY);
+  ASSERT_GE(a, 0);
+  ASSERT_EQ(::write(a, "#3QD\r", 5), 5);
+  ::close(a);
+  int b = ::open((dir / "tty").c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(b, 0);
+  for (int i = 0; i < 200 && heard.empty(); ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(heard, "#3QD\r");
+  EXPECT_EQ(marks, 1);
+  EXPECT_TRUE(pty.awaiting_replies());
+  ASSERT_EQ(::write(b, "#2QID\r", 6), 6);
+  for (int i = 0; i < 20; ++i) io.poll();
+  EXPECT_EQ(heard, "#3QD\r") << "the next client's bytes went on the wire while the last one's were answered";
+  pty.send(bytes_of("*3QD0\r"));  // the reply to the client that left, due now
+  EXPECT_FALSE(readable(b, 0)) << "the new client reads the reply to the one that left";
+  answered = true;
+  pty.recheck();
+  EXPECT_FALSE(pty.awaiting_replies());
+  for (int i = 0; i < 200 && heard.size() < 11; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(heard, "#3QD\r#2QID\r");
+  pty.send(bytes_of("*2QID2\r"));
+  ASSERT_TRUE(readable(b, 1000));
+  char buf[64] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(b, buf, sizeof buf), 0))), "*2QID2\r");
+  ::close(b);
+}
+
 TEST(Pty, NobodyReadingNeverBlocks) {
   TempDir dir;
   asio::io_context io;

@@ -3,9 +3,17 @@
 # script imports the one harness, lss_harness.py, from this folder (PYTHONPATH).
 set(LSS_E2E_PYTHON /usr/bin/python3)
 set(LSS_E2E_ENV "LSS_EMU=$<TARGET_FILE:lss-emu>;PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
-foreach(t ready boot move timing clients options lifecycle pty_churn crash_safety replay chained_read observe write_mjcf)
+foreach(t ready boot move timing clients options lifecycle crash_safety replay chained_read observe write_mjcf)
   add_test(NAME e2e_${t} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py -v)
   set_tests_properties(e2e_${t} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
+endforeach()
+# test_pty_churn.py: the churn of issue 14 and the reconnects of issue 24, overlapping under -j2.
+foreach(entry "pty_churn:PtyChurn" "pty_reconnect:PtyReconnect")
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 cases)
+  add_test(NAME e2e_${name} COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_pty_churn.py -v ${cases})
+  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_E2E_ENV}")
 endforeach()
 # test_floods.py: one CTest entry per flood of the host line (each waits ~12 s of wire, so -j2 overlaps them).
 foreach(entry "floods:Floods ControlPort" "flood_pty:HostLine.test_pty_flood_takes_its_wire_time_and_loses_nothing"

@@ -2,16 +2,28 @@
 again, with the TCP endpoint listening too (issue 14): a host that then opens
 it and queries is answered every time, under both timings, and does not read
 the replies meant for the hosts that left (a closed serial port loses them).
-A pytest suite that opens the port per test does exactly this."""
+A pytest suite that opens the port per test does exactly this.
 
+Issue 24 (PtyReconnect): what a client writes before it closes goes on the wire
+at its time and the replies to it never reach the next client, even when the
+daemon runs late and finds the close and the next open queued together: the
+issue's loop (500 pyserial opens, `#3QD` before every 7th close, a `#2QID`
+probe every 50th) with and without the control port and TCP, both timings;
+a client closing with its reply in flight, then one that reads only its own;
+a reconnect storm with every endpoint on."""
+
+import json
 import os
 import select
+import socket
+import threading
 import time
 import unittest
+import urllib.request
 
 import serial
 
-from lss_harness import Daemon, wait_answering
+from lss_harness import Daemon, read_reply, wait_answering
 
 CYCLES = 500
 PROBE_EVERY = 10
@@ -20,16 +32,22 @@ GAP_S = 0.003  # after each close: the reply is due while nobody has the pty ope
 
 def probe(path, timeout=0.5):
     """Opens the pty raw (no flush, unlike pyserial), asks servo 0 for its LED
-    colour; returns (answered, stale replies to the churn's queries read first)."""
+    colour; returns (answered, stale replies to the churn's queries read first,
+    asked twice). A query the kernel merged with the last client's bytes (it
+    was written before the daemon read those; docs/reliability.md) may go
+    unanswered, never answered to the wrong client: it is asked once more."""
     fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
     try:
-        os.write(fd, b"#0QLED\r")
         got = b""
-        deadline = time.monotonic() + timeout
-        while b"*0QLED0\r" not in got and time.monotonic() < deadline:
-            if select.select([fd], [], [], max(0.0, deadline - time.monotonic()))[0]:
-                got += os.read(fd, 4096)
-        return b"*0QLED0\r" in got, got.count(b"*0QID0\r")
+        for attempt in range(2):
+            os.write(fd, b"#0QLED\r")
+            deadline = time.monotonic() + (timeout if attempt else 0.2)
+            while b"*0QLED0\r" not in got and time.monotonic() < deadline:
+                if select.select([fd], [], [], max(0.0, deadline - time.monotonic()))[0]:
+                    got += os.read(fd, 4096)
+            if b"*0QLED0\r" in got:
+                break
+        return b"*0QLED0\r" in got, got.count(b"*0QID0\r"), attempt
     finally:
         os.close(fd)
 
@@ -59,17 +77,19 @@ class PtyChurn(unittest.TestCase):
             self.assertIn("tcp", d.ready)
             with d.open_pty() as p:
                 wait_answering(p, 0)
-            lost, stale = [], 0
+            lost, stale, again = [], 0, 0
             for i in range(CYCLES):
                 write_close(d.pty_path)
                 if gap_s:
                     time.sleep(gap_s)
                 if i % PROBE_EVERY == PROBE_EVERY - 1:
-                    answered, n = probe(d.pty_path)
+                    answered, n, twice = probe(d.pty_path)
                     stale += n
+                    again += twice
                     if not answered:
                         lost.append(i)
             what = "%s timing, %s" % (timing, write_close.__name__)
+            print("%s: %d stale, %d of %d probes asked twice" % (what, stale, again, CYCLES // PROBE_EVERY))
             self.assertEqual(lost, [], "%s: %d of %d probes got no reply" % (what, len(lost), CYCLES // PROBE_EVERY))
             if gap_s:
                 # Each host left before reading its reply; a loaded machine may run
@@ -88,6 +108,131 @@ class PtyChurn(unittest.TestCase):
 
     def test_replies_to_hosts_gone_are_not_read_later_fast_timing(self):
         self.churn("fast", raw_write_close, GAP_S)
+
+
+def issue_loop(path, cycles=500, shared=False):
+    """The issue's loop; returns (probes whose reply was not their own, probes
+    that read nothing and asked again). shared: other hosts query servo 1
+    meanwhile (one wire: their replies reach the pty too), so a probe reads
+    until its own and fails on any other. A probe whose bytes the kernel merged
+    with the last client's (it wrote before the daemon read those; see
+    docs/reliability.md) may get no reply: it asks once more, as a host does."""
+    wrong, lost = [], []
+    for i in range(cycles):
+        s = serial.Serial(path, 115200, timeout=0.5)
+        if i % 50 == 49:
+            for attempt in range(2):
+                s.reset_input_buffer()
+                s.write(b"#2QID\r")
+                r = s.read_until(b"\r")
+                while shared and r.startswith(b"*1QID1"):
+                    r = s.read_until(b"\r")
+                if r or attempt:
+                    break
+                lost.append(i)
+            if r != b"*2QID2\r":
+                wrong.append((i, r))
+        if i % 7 == 0:
+            s.write(b"#3QD\r")
+        s.close()
+    return wrong, lost
+
+
+class PtyReconnect(unittest.TestCase):
+    def loop(self, timing, *extra, tcp=False):
+        with Daemon("--timing", timing, "--physics", "kinematic", *extra, tcp=tcp, boot_delay=0) as d:
+            with d.open_pty() as p:
+                wait_answering(p, 2)
+                wait_answering(p, 3)
+            t0 = time.monotonic()
+            wrong, lost = issue_loop(d.pty_path)
+            print("%s timing %s: 500 cycles in %.1f s, %d of 10 probes read another's reply %s, %d asked twice" % (
+                timing, " ".join(extra) or "(pty only)", time.monotonic() - t0, len(wrong), wrong[:3], len(lost)))
+            self.assertEqual(wrong, [], "probes that read a reply not to their query")
+            self.assertTrue(d.alive())
+
+    def test_issue_loop_fast_with_control_and_tcp(self):
+        self.loop("fast", "--control", "127.0.0.1:0", tcp=True)
+
+    def test_issue_loop_real_with_control_and_tcp(self):
+        self.loop("real", "--control", "127.0.0.1:0", tcp=True)
+
+    def test_issue_loop_fast_pty_only(self):
+        self.loop("fast")
+
+    def test_issue_loop_real_pty_only(self):
+        self.loop("real")
+
+    def test_a_client_closing_with_its_reply_in_flight_leaves_nothing_for_the_next(self):
+        # Real timing at 9600: a QD reply takes ~7 ms on the wire after 5 ms of query.
+        with Daemon("--baud", "9600", "--physics", "kinematic", tcp=False, boot_delay=0) as d:
+            with serial.Serial(d.pty_path, 9600, timeout=1.0) as p:
+                wait_answering(p, 3)
+            for n in range(20):
+                a = os.open(d.pty_path, os.O_RDWR | os.O_NOCTTY)
+                os.write(a, b"#3QD\r#3QD\r#3QD\r")  # answered over ~35 ms after it was written
+                time.sleep(0.004 * (n % 4))       # closes with the query or its replies still on the wire
+                os.close(a)
+                b = os.open(d.pty_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+                os.write(b, b"#2QID\r")
+                got = b""
+                deadline = time.monotonic() + 1.0
+                while b"*2QID2\r" not in got and time.monotonic() < deadline:
+                    if select.select([b], [], [], 0.05)[0]:
+                        got += os.read(b, 4096)
+                time.sleep(0.05)  # anything else that would still come
+                while select.select([b], [], [], 0)[0]:
+                    got += os.read(b, 4096)
+                os.close(b)
+                self.assertEqual(got, b"*2QID2\r", "round %d: the new client read %r" % (n, got))
+
+    def test_reconnect_storm_with_every_endpoint_on(self):
+        with Daemon("--timing", "fast", "--physics", "kinematic", "--control", "127.0.0.1:0",
+                    "--rfc2217", "127.0.0.1:0", boot_delay=0) as d:
+            with d.open_pty() as p:
+                wait_answering(p, 0)
+            host, port = d.tcp_address()
+            rhost, rport = d.ready["rfc2217"][len("rfc2217://"):].rsplit(":", 1)
+            stop = threading.Event()
+            errors = []
+
+            def tcp_storm(addr):
+                n = 0
+                while not stop.is_set():
+                    try:
+                        c = socket.create_connection(addr, timeout=1.0)
+                        if n % 2 == 0:
+                            c.sendall(b"#9QID\r")  # no servo 9: bytes on the line, no reply to collide with a probe's
+                        c.close()
+                    except OSError as e:
+                        errors.append(repr(e))
+                    n += 1
+
+            def control_poll():
+                while not stop.is_set():
+                    try:
+                        with urllib.request.urlopen(d.ready["control"] + "/v1/bus", timeout=2) as r:
+                            json.loads(r.read())
+                    except OSError as e:
+                        errors.append(repr(e))
+
+            threads = [threading.Thread(target=tcp_storm, args=((host, port),)),
+                       threading.Thread(target=tcp_storm, args=((rhost, int(rport)),)),
+                       threading.Thread(target=control_poll)]
+            for t in threads:
+                t.start()
+            t0 = time.monotonic()
+            try:
+                wrong, lost = issue_loop(d.pty_path, 300, shared=True)
+            finally:
+                stop.set()
+                for t in threads:
+                    t.join(5)
+            print("storm: 300 pty cycles beside TCP, RFC 2217 and control churn in %.1f s; %d probes wrong %s, "
+                  "%d asked twice" % (time.monotonic() - t0, len(wrong), wrong[:3], len(lost)))
+            self.assertEqual(wrong, [], "probes that read a reply not to their query")
+            self.assertEqual(errors, [])
+            self.assertTrue(d.alive())
 
 
 if __name__ == "__main__":
