@@ -91,12 +91,26 @@ struct BusRuntime {
   observe::RecordedBus recorded;  ///< --record: the EEPROMs (and MJCF) the bus started from
 };
 
+/// Replies to queries written before a client came (the pty: after the last
+/// one left) may all have left the wire: that client reads (and gets bytes) on.
+void recheck_clients(BusRuntime& rt) {
+  if (rt.pty) rt.pty->recheck();
+  if (rt.tcp) rt.tcp->recheck();
+  if (rt.rfc2217) rt.rfc2217->recheck();
+}
+
+/// The test of "every query written so far has had its replies sent" (Bus::host_mark, Bus::answered).
+std::function<bool()> answered_from_now(BusRuntime* rt) {
+  const std::int64_t mark = rt->bus->host_mark();
+  return [rt, mark] { return rt->bus->answered(mark); };
+}
+
 /// Bytes an endpoint of the bus read: onto the host line, then the gate learns
 /// how full the line is (past its bound the endpoints stop reading).
 void host_input(BusRuntime& rt, std::span<const std::uint8_t> bytes, std::uint32_t baud) {
   rt.driver->host_input(bytes, baud);
   rt.gate.update(rt.bus->host_bytes_in_flight());
-  if (rt.pty) rt.pty->recheck();  // fast timing answers at once
+  recheck_clients(rt);  // fast timing answers at once
 }
 
 /// Now, as ISO-8601 UTC to the second.
@@ -268,7 +282,7 @@ class Daemon final : public App {
     rt.driver->set_after_advance([raw](TimeUs) {
       raw->event_log->flush();
       raw->gate.update(raw->bus->host_bytes_in_flight());  // the line drained: parked endpoints resume
-      if (raw->pty) raw->pty->recheck();  // a closed pty client's replies may all be out: the next one reads on
+      recheck_clients(*raw);  // replies a new client must not read may all be out
     });
     attach_observers(rt);
   }
@@ -288,10 +302,7 @@ class Daemon final : public App {
       throw StartupError(e.what());
     }
     rt.pty->set_gate(&rt.gate);
-    rt.pty->set_mark_fn([raw] {
-      const std::int64_t mark = raw->bus->host_mark();
-      return [raw, mark] { return raw->bus->answered(mark); };
-    });
+    rt.pty->set_mark_fn([raw] { return answered_from_now(raw); });
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->pty->send(b); });
     subsystem_logger("pty")->info("bus {}: pty {} -> {} ({} baud)", bo.name, bo.pty, rt.pty->slave_path(), bo.baud);
   }
@@ -311,6 +322,7 @@ class Daemon final : public App {
       throw StartupError(e.what());
     }
     rt.tcp->set_gate(&rt.gate);
+    rt.tcp->set_mark_fn([raw] { return answered_from_now(raw); });
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->tcp->send(b); });
     subsystem_logger("tcp")->info("bus {}: listening on {} (raw bytes, {} baud)", bo.name, rt.tcp->local_address(),
                                   bo.baud);
@@ -373,6 +385,7 @@ class Daemon final : public App {
       throw StartupError(e.what());
     }
     rt.rfc2217->set_gate(&rt.gate);
+    rt.rfc2217->set_mark_fn([raw] { return answered_from_now(raw); });
     rt.driver->add_output([raw](std::span<const std::uint8_t> b) { raw->rfc2217->send(b); });
     subsystem_logger("rfc2217")->info("bus {}: {} (Telnet COM-PORT-OPTION; the client's baud applies)",
                                       rt.options.name, rt.rfc2217->url());

@@ -167,6 +167,10 @@ void TcpListener::accept() {
     if (!ec) {
       auto s = std::make_shared<Session>(*this, std::move(socket), make_filter_());
       sessions_.insert(s);
+      if (mark_fn_) {
+        auto answered = mark_fn_();
+        if (!answered()) joining_.emplace(s.get(), std::move(answered));
+      }
       log_->info("{} {}: client {} connected ({} connected)", label_, local_address(), s->peer(), sessions_.size());
       s->start();
     } else if (ec != asio::error::operation_aborted) {
@@ -180,7 +184,7 @@ void TcpListener::send(std::span<const std::uint8_t> bytes) {
   if (closed_ || bytes.empty()) return;
   std::vector<std::shared_ptr<Session>> slow;
   for (const auto& s : sessions_)
-    if (!s->queue_bus_bytes(bytes)) slow.push_back(s);
+    if (!joining_.contains(s.get()) && !s->queue_bus_bytes(bytes)) slow.push_back(s);
   for (const auto& s : slow) {
     log_->warn("{} {}: client {} is not reading (over {} bytes queued); disconnecting it", label_, local_address(),
                s->peer(), max_queue_bytes_);
@@ -188,7 +192,14 @@ void TcpListener::send(std::span<const std::uint8_t> bytes) {
   }
 }
 
+void TcpListener::recheck() {
+  // After the bus's output of this advance was sent: a reply that just ended
+  // was not the joining client's to read; what comes next is.
+  std::erase_if(joining_, [](const auto& j) { return j.second(); });
+}
+
 void TcpListener::remove(const std::shared_ptr<Session>& s) {
+  joining_.erase(s.get());
   s->shutdown();
   sessions_.erase(s);
 }
@@ -200,6 +211,7 @@ void TcpListener::close() {
   acceptor_.close(ec);
   for (const auto& s : sessions_) s->shutdown();
   sessions_.clear();
+  joining_.clear();
 }
 
 }  // namespace lss::io

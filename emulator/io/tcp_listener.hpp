@@ -1,5 +1,6 @@
 // A TCP listener shared by the bus's byte endpoints (raw TCP, RFC 2217): several
-// clients at once, every client sees every bus byte (a shared wire), a bounded write
+// clients at once, every client sees every bus byte from its connection on (a
+// shared wire; replies to queries written before it connected excepted), a bounded write
 // queue per client; a client that cannot keep up is disconnected, never allowed to
 // stall the bus. What a client's bytes mean is its ClientFilter's business.
 #pragma once
@@ -7,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <set>
 #include <span>
@@ -72,6 +74,14 @@ class TcpListener {
   /// Clients' sockets are read only while `gate` admits (host-line
   /// back-pressure); nullptr: always. The gate must outlive the listener. Set before start().
   void set_gate(HostLineGate* gate) { gate_ = gate; }
+  /// Asked when a client connects: returns the test of "every reply to the
+  /// host bytes written before now has left the wire" (Bus::host_mark,
+  /// Bus::answered). Until it holds, the client gets no bus bytes: replies to
+  /// queries written before it connected (by a client that left, or another)
+  /// never reach it. Unset: it gets every byte from its connection on. Set before start().
+  void set_mark_fn(std::function<std::function<bool()>()> fn) { mark_fn_ = std::move(fn); }
+  /// Told by the owner when the bus advanced or took bytes (cheap when no client is joining).
+  void recheck();
   /// Starts accepting clients.
   void start();
   /// Queues bus bytes to every client (in its filter's wire form); a client whose
@@ -104,6 +114,8 @@ class TcpListener {
   std::size_t max_queue_bytes_;
   HostLineGate* gate_ = nullptr;
   std::set<std::shared_ptr<Session>> sessions_;
+  std::function<std::function<bool()>()> mark_fn_;
+  std::map<const Session*, std::function<bool()>> joining_;  // connected, earlier replies still due
   bool closed_ = false;
 };
 

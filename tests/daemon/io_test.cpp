@@ -477,6 +477,36 @@ int connect_to(const asio::ip::tcp::endpoint& ep, int rcvbuf = 0) {
   return fd;
 }
 
+// Issue 24: a client that connects while replies to queries written before it
+// are still due gets none of them; from the moment they are out, every byte.
+TEST(Tcp, AClientConnectingWhileEarlierRepliesAreDueGetsNoneOfThem) {
+  asio::io_context io;
+  TcpEndpoint tcp(io, {asio::ip::make_address("127.0.0.1"), 0}, quiet(), [](std::span<const std::uint8_t>) {});
+  bool answered = false;
+  int marks = 0;
+  tcp.set_mark_fn([&] {
+    ++marks;
+    return [&] { return answered; };
+  });
+  tcp.start();
+  int a = connect_to(tcp.local_endpoint());
+  ASSERT_GE(a, 0);
+  for (int i = 0; i < 200 && tcp.client_count() < 1; ++i) io.run_one_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(tcp.client_count(), 1u);
+  EXPECT_EQ(marks, 1);
+  tcp.send(bytes_of("*3QD0\r"));  // the reply to a query written before it connected
+  io.poll();
+  EXPECT_FALSE(readable(a, 50)) << "a new client read a reply to a query written before it came";
+  answered = true;
+  tcp.recheck();
+  tcp.send(bytes_of("*2QID2\r"));
+  io.poll();
+  ASSERT_TRUE(readable(a, 1000));
+  char buf[16] = {};
+  EXPECT_EQ(std::string(buf, static_cast<std::size_t>(std::max<ssize_t>(::read(a, buf, sizeof buf), 0))), "*2QID2\r");
+  ::close(a);
+}
+
 TEST(Tcp, EveryClientSeesEveryReplyAndASlowOneIsDropped) {
   asio::io_context io;
   std::string heard;

@@ -204,6 +204,36 @@ class PtyReconnect(unittest.TestCase):
             print("in flight: %d of 20 rounds counted, %d asked twice" % (counted, again))
             self.assertGreaterEqual(counted, 10)
 
+    def test_a_tcp_client_connecting_with_replies_in_flight_reads_only_its_own(self):
+        # The same over TCP (one listener serves TCP and RFC 2217): a client that
+        # connects while replies to an earlier client's queries are still on the
+        # wire gets none of them, then its own.
+        def read_for(s, secs, until=None):
+            got, deadline = b"", time.monotonic() + secs
+            while time.monotonic() < deadline and (until is None or until not in got):
+                if select.select([s], [], [], 0.01)[0]:
+                    chunk = s.recv(4096)
+                    if not chunk:
+                        break
+                    got += chunk
+            return got
+
+        with Daemon("--baud", "9600", "--physics", "kinematic", pty=False, boot_delay=0) as d:
+            with d.connect_tcp() as c:
+                c.sendall(b"#3QD\r")
+                self.assertEqual(read_for(c, 1.0, b"\r"), b"*3QD0\r")
+            for n in range(10):
+                a = d.connect_tcp()
+                a.sendall(b"#3QD\r#3QD\r#3QD\r")  # answered over ~35 ms
+                time.sleep(0.002 * (n % 4))
+                a.close()
+                b = d.connect_tcp()
+                early = read_for(b, 0.08)  # the replies to a's queries end meanwhile
+                b.sendall(b"#2QID\r")
+                own = read_for(b, 1.0, b"*2QID2\r") + read_for(b, 0.05)
+                b.close()
+                self.assertEqual((early, own), (b"", b"*2QID2\r"), "round %d" % n)
+
     def test_reconnect_storm_with_every_endpoint_on(self):
         with Daemon("--timing", "fast", "--physics", "kinematic", "--control", "127.0.0.1:0",
                     "--rfc2217", "127.0.0.1:0", boot_delay=0) as d:
