@@ -264,6 +264,7 @@ void PtyEndpoint::end_session() {
   // there), before the close counts and before any open queued after it.
   // (A read finding the tty empty first waits for the kernel's own queue.)
   muted_ = true;
+  answered_ = {};  // an earlier client's wait is over: feeding these bytes must not end this one's (recheck)
   std::string bytes;
   if (carry_session_ == sessions_) bytes = std::exchange(carry_, {});  // its own, read early
   for (;;) {

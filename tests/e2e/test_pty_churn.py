@@ -235,26 +235,32 @@ class PtyReconnect(unittest.TestCase):
                 self.assertEqual((early, own), (b"", b"*2QID2\r"), "round %d" % n)
 
     def test_reconnect_storm_with_every_endpoint_on(self):
+        # The issue's loop (1000 pty cycles, 20 probes) while two threads connect,
+        # write and close TCP and RFC 2217 clients and a third polls the control
+        # API, all at once: every probe reads its own reply, nothing fails, and
+        # the daemon's descriptors are back where they started.
         with Daemon("--timing", "fast", "--physics", "kinematic", "--control", "127.0.0.1:0",
                     "--rfc2217", "127.0.0.1:0", boot_delay=0) as d:
             with d.open_pty() as p:
-                wait_answering(p, 0)
+                wait_answering(p, 2)
+            fds_before = len(os.listdir("/proc/%d/fd" % d.proc.pid))
             host, port = d.tcp_address()
             rhost, rport = d.ready["rfc2217"][len("rfc2217://"):].rsplit(":", 1)
             stop = threading.Event()
             errors = []
+            counts = {"tcp": 0, "rfc2217": 0, "control": 0}
 
-            def tcp_storm(addr):
-                n = 0
+            def tcp_storm(addr, kind):
                 while not stop.is_set():
                     try:
-                        c = socket.create_connection(addr, timeout=1.0)
-                        if n % 2 == 0:
+                        c = socket.create_connection(addr, timeout=5.0)
+                        if counts[kind] % 2 == 0:
                             c.sendall(b"#9QID\r")  # no servo 9: bytes on the line, no reply to collide with a probe's
                         c.close()
                     except OSError as e:
                         errors.append(repr(e))
-                    n += 1
+                    counts[kind] += 1
+                    time.sleep(0.0005)  # a storm, not a SYN flood: the listen backlog drops SYNs past it
 
             def control_poll():
                 while not stop.is_set():
@@ -263,23 +269,36 @@ class PtyReconnect(unittest.TestCase):
                             json.loads(r.read())
                     except OSError as e:
                         errors.append(repr(e))
+                    counts["control"] += 1
 
-            threads = [threading.Thread(target=tcp_storm, args=((host, port),)),
-                       threading.Thread(target=tcp_storm, args=((rhost, int(rport)),)),
+            threads = [threading.Thread(target=tcp_storm, args=((host, port), "tcp")),
+                       threading.Thread(target=tcp_storm, args=((rhost, int(rport)), "rfc2217")),
                        threading.Thread(target=control_poll)]
             for t in threads:
                 t.start()
             t0 = time.monotonic()
             try:
-                wrong, lost = issue_loop(d.pty_path, 300, shared=True)
+                wrong, lost = issue_loop(d.pty_path, 1000, shared=True)
             finally:
                 stop.set()
                 for t in threads:
                     t.join(5)
-            print("storm: 300 pty cycles beside TCP, RFC 2217 and control churn in %.1f s; %d probes wrong %s, "
-                  "%d asked twice" % (time.monotonic() - t0, len(wrong), wrong[:3], len(lost)))
+            elapsed = time.monotonic() - t0
+            fds_after = fds_before + 1
+            for _ in range(50):  # closed connections leave the daemon's table as it notices them
+                fds_after = len(os.listdir("/proc/%d/fd" % d.proc.pid))
+                if fds_after <= fds_before:
+                    break
+                time.sleep(0.05)
+            print("storm: 1000 pty cycles (20 probes) in %.1f s beside %d TCP and %d RFC 2217 connections and %d API "
+                  "polls; %d probes wrong %s, %d asked twice; fds %d before, %d after" % (
+                      elapsed, counts["tcp"], counts["rfc2217"], counts["control"], len(wrong), wrong[:3], len(lost),
+                      fds_before, fds_after))
             self.assertEqual(wrong, [], "probes that read a reply not to their query")
             self.assertEqual(errors, [])
+            self.assertLessEqual(fds_after, fds_before)
+            with d.open_pty() as p:
+                wait_answering(p, 2)
             self.assertTrue(d.alive())
 
 
