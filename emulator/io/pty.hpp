@@ -60,7 +60,8 @@ class PtyEndpoint {
   void start();
   /// Writes to the host without blocking. Bytes are dropped when no client has
   /// the pty open (as a closed serial port loses them; a later client never
-  /// reads stale replies) or when the pty buffer is full.
+  /// reads stale replies), while replies to a client gone are still due (see
+  /// set_mark_fn), or when the pty buffer is full.
   void send(std::span<const std::uint8_t> bytes);
   /// Stops reading, closes the pty and removes the symlink (idempotent).
   void close();
