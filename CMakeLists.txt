@@ -14,12 +14,20 @@ option(LSS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(LSS_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(LSS_UNIT_ONLY "Only build and register the unit tests (sanitizer leg)" OFF)
 option(LSS_FUZZ "Build fuzz/ as libFuzzer targets under ASan+UBSan (clang; scripts/fuzz.sh)" OFF)
+option(LSS_UNIT_TEST_PER_BINARY "Register each unit-test executable as one CTest test, not one per case" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # g++ 12 at -O3 reports -Wrestrict inside libstdc++'s std::string concatenation
 # (GCC bug 105329, a false positive fixed in g++ 13): keep Release builds clean.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)
+endif()
+# LSS_FUZZ's tree (clang) also builds the unit tests: with LSS_UNIT_ONLY it is the sanitizer leg
+# of scripts/test.sh as well as the fuzz leg, one compilation of the sources for both. The
+# coverage instrumentation (fuzzer-no-link) costs the unit tests nothing they check: without
+# libFuzzer linked, its callbacks are the sanitizer runtime's empty defaults.
+if(LSS_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "LSS_FUZZ=ON needs clang (CC=clang CXX=clang++; scripts/fuzz.sh does that)")
 endif()
 if(LSS_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets of fuzz/ with clang 14's libFuzzer under ASan+UBSan
-# (own build directory: build-fuzz) and runs each from the seed corpus
+# (own build directory: build-fuzz, which also holds the unit tests of the sanitizer
+# leg of scripts/test.sh: one clang tree for both) and runs each from the seed corpus
 # (transcripts, docs' TOML examples) plus fuzz/regressions/<target>/. Fails on
 # any finding: a crash, a broken invariant, a leak, a timeout or running out of
 # memory. Prints executions per second and the total of each. Findings are kept
@@ -9,22 +10,33 @@
 #                               the corpus kept in build-fuzz/corpus/<target>/ and grown run to run
 #   scripts/fuzz.sh --ci        the test suite's leg: seed 1, a fixed number of executions per
 #                               target, a fresh corpus: the same inputs on every machine, so a
-#                               commit that passes here passes in CI (about 2 min on 2 cores)
-#   LSS_FUZZ_JOBS=N             targets run in parallel (default 1)
+#                               commit that passes here passes in CI (about 1 min on 2 cores
+#                               once built); the targets run 2 at a time
+#   scripts/fuzz.sh --build     only configure and build all of build-fuzz (fuzz targets and
+#                               unit tests; scripts/test.sh's sanitizer leg), run nothing
+#   LSS_FUZZ_JOBS=N             targets run in parallel (default 1; --ci: the number of CPUs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build-fuzz
-jobs="${LSS_FUZZ_JOBS:-1}"
 ci=0
+build_only=0
 seconds=20
-if [ "${1:-}" = --ci ]; then ci=1; elif [ -n "${1:-}" ]; then seconds="$1"; fi
+if [ "${1:-}" = --ci ]; then ci=1; elif [ "${1:-}" = --build ]; then build_only=1;
+elif [ -n "${1:-}" ]; then seconds="$1"; fi
+# Each target is its own process with its own seed: running them side by side changes no input.
+jobs="${LSS_FUZZ_JOBS:-$([ "$ci" = 1 ] && (nproc 2>/dev/null || echo 2) || echo 1)}"
 # --ci executions per target: about 30 s each at the rates of docs/reliability.md.
 declare -A ci_runs=([parser]=600000 [bus]=50000 [front_ends]=50000 [rfc2217]=200000)
 
 scripts/setup.sh
+# The libraries at the fuzz build's -O2 (the tests' own code at -O0: tests/CMakeLists.txt); the
+# unit tests registered one CTest test per executable (a process per case costs ~0.1 s under ASan).
 CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DLSS_FUZZ=ON \
-  -DLSS_BUILD_BENCH=OFF -DLSS_UNIT_ONLY=ON >/dev/null
-targets=(parser bus front_ends rfc2217)
+  -DLSS_BUILD_BENCH=OFF -DLSS_UNIT_ONLY=ON -DLSS_UNIT_TEST_PER_BINARY=ON >/dev/null
+targets=(front_ends bus parser rfc2217)  # the longest --ci run first: 2 at a time end together
+if [ "$build_only" = 1 ]; then
+  exec cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)"
+fi
 cmake --build "$build" -j2 --target "${targets[@]/#/fuzz_}" fuzz_seeds
 
 run_one() {
@@ -60,16 +72,17 @@ run_one() {
     return 1
   fi
   local how=""
-  [ "$ci" = 1 ] && how=", seed 1$([ ${#wrap[@]} -eq 0 ] && echo ' (ASLR on: not reproducible here)')"
+  # (|| true: a target runs in the background, where set -e would end it on the test's status)
+  [ "$ci" = 1 ] && how=", seed 1$([ ${#wrap[@]} -eq 0 ] && echo ' (ASLR on: not reproducible here)' || true)"
   echo "fuzz_$t: ${runs} executions in $((SECONDS - start)) s (${rate} exec/s${how}), no finding"
 }
 
 failed=0
-if [ "$jobs" -gt 1 ]; then
-  pids=()
-  for t in "${targets[@]}"; do run_one "$t" & pids+=($!); done
-  for p in "${pids[@]}"; do wait "$p" || failed=1; done
-else
-  for t in "${targets[@]}"; do run_one "$t" || failed=1; done
-fi
+running=0
+for t in "${targets[@]}"; do
+  if [ "$running" -ge "$jobs" ]; then wait -n || failed=1; running=$((running - 1)); fi
+  run_one "$t" &
+  running=$((running + 1))
+done
+while [ "$running" -gt 0 ]; do wait -n || failed=1; running=$((running - 1)); done
 exit "$failed"

@@ -2,7 +2,8 @@
 # Sets up, builds and runs every test of lss-emu; exit status = the tests' status.
 #   scripts/test.sh            normal build: unit + end-to-end tests, then the sanitizer leg
 #   scripts/test.sh --quick    normal build only (no sanitizer leg)
-#   scripts/test.sh --sanitize only the ASan+UBSan leg (unit tests)
+#   scripts/test.sh --sanitize only the ASan+UBSan leg (unit tests, in build-fuzz: clang, the
+#                              tree the fuzz leg uses too)
 #   scripts/test.sh --fuzz     only the fuzz leg (scripts/fuzz.sh --ci: seed 1, a fixed number of
 #                              executions per target, the same inputs on every machine)
 set -euo pipefail
@@ -33,15 +34,15 @@ if [ "$mode" = all ] || [ "$mode" = --quick ]; then
 fi
 
 if [ "$mode" = all ] || [ "$mode" = --sanitize ]; then
-  leg "build (ASan + UBSan, unit tests)"
-  "$top/scripts/build.sh" "$top/build-asan" Debug -DLSS_SANITIZE=ON -DLSS_UNIT_ONLY=ON -DLSS_BUILD_BENCH=OFF
+  leg "build (clang, ASan + UBSan: unit tests and fuzz targets)"
+  "$top/scripts/fuzz.sh" --build
   leg "unit tests under sanitizers"
-  (cd "$top/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  (cd "$top/build-fuzz" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
      ctest --output-on-failure -j "$jobs" -L unit --timeout 600) || status=1
 fi
 
 if [ "$mode" = all ] || [ "$mode" = --fuzz ]; then
-  leg "fuzz (libFuzzer, ASan + UBSan, fixed seed and length)"
+  leg "fuzz (libFuzzer, ASan + UBSan, fixed seed and length; built by the leg before in a full run)"
   "$top/scripts/fuzz.sh" --ci || status=1
 fi
 

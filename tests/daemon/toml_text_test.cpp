@@ -42,6 +42,22 @@ std::optional<Refusal> guard(const std::string& text) {
 
 const std::string kDegree = utf8(0xB0);  // U+00B0, one that toml++ 3.3.0 mishandles
 
+// Whether this binary can ask toml++ itself about code point c outside strings. Where toml++
+// is compiled into our objects (TOML_HEADER_ONLY: the clang tree of the sanitizer and fuzz
+// legs, under UBSan), the code points for which toml++ 3.3.0's
+// is_non_ascii_horizontal_whitespace() reaches __builtin_unreachable() abort the test (from its
+// table: U+00A1-U+0499, U+2C5E-U+2FFF, U+3001-U+3057, U+FB26-U+FEFE), so there only the others
+// are compared; the build that links Debian's library compares them all.
+bool toml_answer_defined(char32_t c) {
+#if TOML_HEADER_ONLY
+  const auto in = [c](char32_t lo, char32_t hi) { return c >= lo && c <= hi; };
+  return !(in(0xA1, 0x499) || in(0x2C5E, 0x2FFF) || in(0x3001, 0x3057) || in(0xFB26, 0xFEFE));
+#else
+  (void)c;
+  return true;
+#endif
+}
+
 TEST(TomlText, RefusesANonAsciiCharacterOutsideStringsAtItsLineAndColumn) {
   const auto r = guard("timing = \"real\"\nambient = 25 " + kDegree + "C\n");
   ASSERT_TRUE(r);
@@ -110,8 +126,8 @@ TEST(TomlText, RefusesNonAsciiFirstAfterALineEndingBackslash) {
 
 // The guard refuses outside strings only what TOML forbids there: for every
 // non-ASCII code point in the basic plane (sampled) and every place in a few documents,
-// a document it refuses for that reason is one toml++ refuses too (in this
-// build toml++'s undefined path happens to answer "not whitespace").
+// a document it refuses for that reason is one toml++ refuses too (where toml++'s
+// answer is undefined, Debian's library happens to answer "not whitespace").
 TEST(TomlText, NeverRefusesWhatTomlAcceptsOutsideTheDocumentedCase) {
   const std::vector<std::string> docs = {"a = 1@\n", "@a = 1\n", "a = @1\n", "[t@]\nb = 2\n", "x = [1,@2]\n",
                                          "y = { z = 1 @}\n", "w = 1.5@ # c\n", "v = \"s\"@\n"};
@@ -124,7 +140,7 @@ TEST(TomlText, NeverRefusesWhatTomlAcceptsOutsideTheDocumentedCase) {
     for (const std::string& d : docs) {
       std::string doc = d;
       doc.replace(doc.find('@'), 1, utf8(c));
-      if (!guard(doc)) continue;
+      if (!guard(doc) || !toml_answer_defined(c)) continue;
       ++refused;
       bool parsed = true;
       try {
