@@ -39,7 +39,6 @@ constexpr std::array<KindKey, 9> kKindKeys{{
     {bus::InputKind::ClearFaults, "clear_faults"},
     {bus::InputKind::StoredRcMode, "stored_rc_mode"},
 }};
-constexpr std::string_view kOutputKey = "out";
 
 std::string_view key_of(bus::InputKind kind) {
   for (const auto& kk : kKindKeys)
