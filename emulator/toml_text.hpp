@@ -4,8 +4,9 @@
 //
 // toml++ 3.3.0 asks "is this horizontal whitespace?" of the character after a
 // key or value, of every character outside strings, and of the first character
-// after a backslash in a multi-line basic string. For most code points in
-// U+00A1–U+0499, U+2E7E–U+3277 and U+FB06–U+FEFE that test runs into
+// after a backslash in a multi-line basic string. For code points in
+// U+00A1–U+0499, U+2C5E–U+2FFF, U+3001–U+3057 and U+FB26–U+FEFE (its lookup
+// table; tests/daemon/toml_text_test.cpp's toml_answer_defined) that test runs into
 // __builtin_unreachable(): undefined behaviour (found by fuzz_front_ends,
 // where toml++ is compiled from its headers under UBSan; upstream issues
 // marzer/tomlplusplus#190 and #295, fixed after 3.3.0). "ambient = 25 °C" is
