@@ -11,6 +11,7 @@
 #include "emulator/control/auth.hpp"
 #include "emulator/control/server.hpp"
 #include "tests/control/fake_target.hpp"
+#include "tests/control/http_client.hpp"
 #include "tests/control/server_fixture.hpp"
 
 namespace lss::control {
@@ -64,21 +65,9 @@ struct AuthServerTest : testing::ServerFixture {
   }
   // One request with an optional Authorization header; the whole reply.
   std::string get(const std::string& path, const std::string& authorization) {
-    boost::asio::io_context cio;
-    tcp::socket s(cio);
-    s.connect(server->endpoint());
     std::string req = "GET " + path + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n";
     if (!authorization.empty()) req += "Authorization: " + authorization + "\r\n";
-    boost::asio::write(s, boost::asio::buffer(req + "\r\n"));
-    std::string out;
-    boost::system::error_code ec;
-    char buf[4096];
-    for (;;) {
-      std::size_t n = s.read_some(boost::asio::buffer(buf), ec);
-      out.append(buf, n);
-      if (ec) break;
-    }
-    return out;
+    return testing::raw_exchange(server->endpoint(), req + "\r\n");
   }
 };
 
