@@ -142,14 +142,7 @@ class Session : public std::enable_shared_from_this<Session> {
     file_res_.keep_alive(req.keep_alive() && !server_->stopped);
     file_res_.body() = http::span_body<const char>::value_type(file->body.data(), file->body.size());
     file_res_.prepare_payload();
-    stream_.expires_after(std::chrono::milliseconds(server_->options.request_timeout_ms));
-    http::async_write(stream_, file_res_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec || !self->file_res_.keep_alive()) {
-        self->close();
-        return;
-      }
-      self->read();
-    });
+    write_then_read(file_res_);
     return true;
   }
 
@@ -165,9 +158,16 @@ class Session : public std::enable_shared_from_this<Session> {
     res_.keep_alive(keep_alive && !server_->stopped);
     res_.body() = dump(body) + "\n";
     res_.prepare_payload();
+    write_then_read(res_);
+  }
+
+  /// Writes a prepared response (a member: it lives until the write ends), then
+  /// reads the next request on a kept-alive connection or closes it.
+  template <class Response>
+  void write_then_read(Response& res) {
     stream_.expires_after(std::chrono::milliseconds(server_->options.request_timeout_ms));
-    http::async_write(stream_, res_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec || !self->res_.keep_alive()) {
+    http::async_write(stream_, res, [self = shared_from_this(), &res](beast::error_code ec, std::size_t) {
+      if (ec || !res.keep_alive()) {
         self->close();
         return;
       }
