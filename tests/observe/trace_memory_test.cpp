@@ -19,6 +19,7 @@
 #include "emulator/bus/kinematic_plant.hpp"
 #include "emulator/observe/trace.hpp"
 #include "emulator/servo/eeprom_store.hpp"
+#include "tests/observe/full_pipe.hpp"
 
 namespace {
 
@@ -61,13 +62,9 @@ using namespace lss::observe;
 
 TEST(TraceMemory, AStalledOutputHoldsAtMostTheWritersBoundOfSnapshots) {
   int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
   // Fill the pipe so the writer's first write blocks: nothing drains until we read.
-  ASSERT_EQ(::fcntl(fds[1], F_SETFL, O_NONBLOCK), 0);
-  const std::string fill(4096, 'f');
-  std::size_t filled = 0;
-  for (ssize_t n; (n = ::write(fds[1], fill.data(), fill.size())) > 0;) filled += static_cast<std::size_t>(n);
-  ASSERT_EQ(::fcntl(fds[1], F_SETFL, 0), 0);
+  const std::size_t filled = lss::observe::testing::open_full_pipe(fds);
+  ASSERT_GT(filled, 0u);
 
   constexpr std::size_t kServos = 251;
   constexpr std::size_t kBound = 1u << 20;  // the writer's bound (the daemon's is 8 MiB: the same code)

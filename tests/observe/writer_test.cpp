@@ -15,6 +15,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/observe/full_pipe.hpp"
+
 using lss::observe::AsyncLineWriter;
 
 namespace {
@@ -129,13 +131,9 @@ TEST(AsyncLineWriter, DeferredLinesAreFormattedOnTheWriterThreadInQueueOrder) {
 
 TEST(AsyncLineWriter, ADeferredEntryHoldsItsBytesUntilWrittenEvenOnceTheWriterTookIt) {
   int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
   // Fill the pipe so the writer's first write blocks: it has then taken the entry and cannot write it.
-  ASSERT_EQ(::fcntl(fds[1], F_SETFL, O_NONBLOCK), 0);
-  const std::string fill(4096, 'f');
-  std::size_t filled = 0;
-  for (ssize_t n; (n = ::write(fds[1], fill.data(), fill.size())) > 0;) filled += static_cast<std::size_t>(n);
-  ASSERT_EQ(::fcntl(fds[1], F_SETFL, 0), 0);
+  const std::size_t filled = lss::observe::testing::open_full_pipe(fds);
+  ASSERT_GT(filled, 0u);
   auto source = std::make_shared<RecordingSource>();
   const std::size_t entry = AsyncLineWriter::deferred_entry_bytes();
   {
