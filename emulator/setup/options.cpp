@@ -450,21 +450,25 @@ std::string file_keys_text(bool bus_keys) {
 
 }  // namespace
 
+namespace {
+
+/// Each row's key and field, as the record writer and reader walk them.
+template <class Key, class Row, std::size_t N>
+constexpr std::array<Key, N> keys_of(const std::array<Row, N>& rows) {
+  std::array<Key, N> out{};
+  for (std::size_t i = 0; i < N; ++i) out[i] = {rows[i].key, rows[i].field};
+  return out;
+}
+
+}  // namespace
+
 std::span<const LoadKey> load_keys() {
-  static const auto keys = [] {
-    std::array<LoadKey, kLoadFields.size()> out{};
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = {kLoadFields[i].key, kLoadFields[i].field};
-    return out;
-  }();
+  static const auto keys = keys_of<LoadKey>(kLoadFields);
   return keys;
 }
 
 std::span<const ServoKey> servo_keys() {
-  static const auto keys = [] {
-    std::array<ServoKey, kServoFields.size()> out{};
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = {kServoFields[i].key, kServoFields[i].field};
-    return out;
-  }();
+  static const auto keys = keys_of<ServoKey>(kServoFields);
   return keys;
 }
 
