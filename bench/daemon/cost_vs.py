@@ -75,6 +75,9 @@ def main():
     emus = {"before": Emu(a.before, *BUS), "after": Emu(a.after, *BUS)}
     echo = PacedEcho(a.paced_echo, 921600, 150, a.hold_us) if a.host and a.paced_echo else None
     echo_cpu, echo_ratio = [], []
+    # The floor at each daemon's own rate: bare step + the echo's CPU per round trip x the daemon's
+    # round trips/s (a daemon that answers more round trips than the echo does more work).
+    at_rate = {"before": [], "after": []}
     try:
         ports = {k: booted(e) for k, e in emus.items()}
         echo_port = serial.Serial(echo.pty, 921600, timeout=0.05) if echo else None
@@ -84,6 +87,8 @@ def main():
         trips = {"before": [], "after": []}
         wakes = {"before": 0, "after": 0}       # driver wake-ups during the host windows
         trip_count = {"before": 0, "after": 0}
+        cpus_of = {"before": [], "after": []}  # each window's CPU (of a core)
+        echo_trips = []
         for w in range(a.windows):
             on = cpus[w % len(cpus)]
             if on is not None:
@@ -98,11 +103,14 @@ def main():
                     w0 = emus[k].get("/v1/bus")["real_time"]["wakeups"]
                     cpu[k], t = host_window(emus[k], ports[k], a.seconds)
                     trips[k].append(t)
+                    cpus_of[k].append(cpu[k])
                     wakes[k] += emus[k].get("/v1/bus")["real_time"]["wakeups"] - w0
                     trip_count[k] += t * a.seconds
                 if echo:
                     c, t = host_window(echo, echo_port, a.seconds)
                     echo_cpu.append(c)
+                    echo_per_trip = c / t
+                    echo_trips.append(t)
                     print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
             elif on is None:  # side by side over the same seconds
                 c0 = {k: e.cpu_s() for k, e in emus.items()}
@@ -126,6 +134,8 @@ def main():
                 ratio[k].append(cpu[k] / bare)
             if echo:
                 echo_ratio.append(echo_cpu[-1] / bare)
+                for k in cpu:
+                    at_rate[k].append(cpu[k] / (bare + echo_per_trip * trips[k][-1]))
             print("window %d%s: bare mj_step %.1f %% of a core; before %.1f %% (%.2f x bare), after %.1f %% "
                   "(%.2f x bare)%s" % (w + 1, "" if on is None else " (CPU %d)" % on, bare * 100,
                                        cpu["before"] * 100, ratio["before"][-1],
@@ -142,6 +152,16 @@ def main():
             print("paced echo, median %.1f %% of a core, %.2f x bare; bare mj_step + paced echo (%.2f x bare): "
                   "the floor of an emulator serving this host in real time"
                   % (e * 100, statistics.median(echo_ratio), 1 + statistics.median(echo_ratio)))
+            print("daemon / the floor, median of windows: per second before %.2f, after %.2f; at the daemon's "
+                  "own round-trip rate (bare + the echo's CPU per round trip x the daemon's round trips/s) "
+                  "before %.2f, after %.2f" % (
+                      statistics.median(r / (1 + x) for r, x in zip(ratio["before"], echo_ratio)),
+                      statistics.median(r / (1 + x) for r, x in zip(ratio["after"], echo_ratio)),
+                      statistics.median(at_rate["before"]), statistics.median(at_rate["after"])))
+            print("CPU per round trip, medians: paced echo %.0f us; before %.0f us, after %.0f us (bare step "
+                  "included)" % (statistics.median(c / t for c, t in zip(echo_cpu, echo_trips)) * 1e6,
+                                 statistics.median(c / t for c, t in zip(cpus_of["before"], trips["before"])) * 1e6,
+                                 statistics.median(c / t for c, t in zip(cpus_of["after"], trips["after"])) * 1e6))
         if a.host:
             print("driver wake-ups per round trip (physics periods included): before %.2f, after %.2f" % (
                 wakes["before"] / trip_count["before"], wakes["after"] / trip_count["after"]))
