@@ -65,16 +65,18 @@ class MotionProfile {
   void build(double p_deg, double v_deg_s, double target_deg, double cruise_deg_s, double accel,
              double decel, int depth);
 
-  std::array<Segment, kMaxSegments> segments_{};
+  // What sample() reads at every period first (a finished profile reads only
+  // these), so that a holding servo touches one line of its profile.
   std::size_t count_ = 0;
+  double duration_s_ = 0.0;
+  double target_deg_ = 0.0;
   double start_deg_ = 0.0;
   double start_velocity_deg_s_ = 0.0;
-  double target_deg_ = 0.0;
-  double duration_s_ = 0.0;
   double cruise_speed_deg_s_ = 0.0;
   // position/velocity at the end of the last pushed segment while building
   double end_p_deg_ = 0.0;
   double end_v_deg_s_ = 0.0;
+  std::array<Segment, kMaxSegments> segments_{};
 };
 
 /// Wheel mode: velocity ramps from the current speed to a target speed at the

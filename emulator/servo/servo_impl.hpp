@@ -57,53 +57,61 @@ enum class MotionMode : std::uint8_t { Limp, Position, FullSpeed, Wheel, RawDuty
 /// A DEFAULT or UPDATE waiting for CONFIRM.
 enum class Pending : std::uint8_t { None, Default, Update };
 
-struct Servo::Impl {
-  ServoIdentity identity;
-  ServoTiming timing;
-  EepromStore& store;
-  const ModelSpec& spec;
-
-  PowerState state = PowerState::Off;
-  std::int32_t rc_mode_in_force = 0;  ///< the CRC value read at the last boot (0 serial, 1 RC position, 2 RC wheel)
-  TimeUs boot_end_us = kNever;
-  TimeUs last_now_us = 0;
-  ServoEventFn event_hook;  ///< Servo::set_event_hook; empty: nobody listens
-  EepromImage eeprom;
+// The members are ordered by how often the physics period touches them, and
+// the object is cache-line aligned, so that a servo's period reads and writes
+// few lines (251 servos a period, with mj_step evicting them in between):
+//   line 0-1  the session (the period reads rows 7..21: bytes 28..88)
+//   line 1    the mode flags and last_now_us, behind the session
+//   line 2    the controller state and the protection accumulators
+//   line 3    the sensors
+//   line 4    what a moving or holding servo reads as well
+// A limp servo's period touches lines 1-3, a holding one's lines 0-4 and the
+// profile's header. Everything after that is read by frames, queries and boot.
+struct alignas(64) Servo::Impl {
+  // ------------------------------------------------- hot: every period
   Session session;
-  Pending pending = Pending::None;
-
-  // Sensors as the firmware reads them (encoder offset fault applied).
-  physics::JointReading sensors;
+  PowerState state = PowerState::Off;
+  MotionMode motion = MotionMode::Limp;  // positions are in the session frame (degrees; factory direction, multi-turn)
+  SafeReason safe = SafeReason::None;
   bool have_sensors = false;
-  std::optional<std::uint8_t> alias;
-  std::int32_t encoder_offset_ddeg = 0;
-  double turn_base_deg = 0.0;  // session frame = believed factory angle − turn_base_deg
+  bool stuck = false;                    // status 8 (update_stuck)
+  bool blocked = false;                  // status 9
+  bool pulse_move = false;               // last move was P (status 7 uses the angular range)
+  Pending pending = Pending::None;
+  TimeUs last_now_us = 0;
+  ControllerState ctrl;
+  Protection protection;
+  physics::JointReading sensors;         // as the firmware reads them (encoder offset fault applied)
 
-  // Motion, in the session frame (degrees; factory direction, multi-turn).
-  MotionMode motion = MotionMode::Limp;
-  MotionProfile profile;
+  // ------------------------------ hot while the motor is driven (not limp)
+  const ModelSpec& spec;
+  double turn_base_deg = 0.0;            // session frame = believed factory angle − turn_base_deg
+  double hold_deg = 0.0;                 // FullSpeed target / Position target
   TimeUs profile_start_us = 0;
+  TimeUs off_track_since_us = kNever;
+  std::int32_t encoder_offset_ddeg = 0;
+  std::int32_t raw_duty = 0;             // RDM: signed tenths of a percent, user direction
+  std::optional<std::int32_t> halt_current_ma;  // CH of the running move
+  std::optional<std::int32_t> limp_current_ma;  // CL of the running move
+  MotionProfile profile;
   VelocityRamp ramp;
   TimeUs ramp_start_us = 0;
   double ramp_start_deg = 0.0;
-  double hold_deg = 0.0;                 // FullSpeed target / Position target
-  std::optional<double> target_deg;      // QDT (session frame)
-  std::optional<std::int32_t> halt_current_ma;  // CH of the running move
-  std::optional<std::int32_t> limp_current_ma;  // CL of the running move
-  bool pulse_move = false;               // last move was P (status 7 uses the angular range)
-  std::int32_t raw_duty = 0;             // RDM: signed tenths of a percent, user direction
 
-  // Protection and status detection.
-  Protection protection;
-  SafeReason safe = SafeReason::None;
-  TimeUs off_track_since_us = kNever;
-  bool stuck = false;
-  bool blocked = false;
-  ControllerState ctrl;
+  // -------------------------------------- cold: frames, queries, boot
+  std::optional<double> target_deg;      // QDT (session frame)
+  std::optional<std::uint8_t> alias;
+  std::int32_t rc_mode_in_force = 0;  ///< the CRC value read at the last boot (0 serial, 1 RC position, 2 RC wheel)
+  TimeUs boot_end_us = kNever;
+  ServoIdentity identity;
+  ServoTiming timing;
+  EepromStore& store;
+  ServoEventFn event_hook;  ///< Servo::set_event_hook; empty: nobody listens
+  EepromImage eeprom;
 
   Impl(ServoIdentity id, ServoTiming t, EepromStore& s)
-      : identity(std::move(id)), timing(t), store(s), spec(model_spec(identity.model)),
-        protection(spec.protection) {}  // EEPROM and session: Servo's constructor loads them
+      : protection(model_spec(id.model).protection), spec(model_spec(id.model)), identity(std::move(id)),
+        timing(t), store(s) {}  // EEPROM and session: Servo's constructor loads them
 
   // ---------------------------------------------------------------- EEPROM
 

@@ -230,10 +230,11 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
   enforce_limits(now_us);
   if (motion == MotionMode::Limp) {
     // A limp servo (after boot, L, safe mode: most servos of an idle bus)
-    // drives nothing: no reference to compute and nothing to be stuck on.
-    // The controller still sees the period, so it resets as for any limp one.
+    // drives nothing: no reference to compute and nothing to be stuck on
+    // (go_limp, the only way into Limp, cleared the stuck state, and only
+    // update_stuck, below, sets it). The controller still sees the period,
+    // so it resets as for any limp one.
     limp_step(ctrl);
-    clear_stuck();
     return limp_command();
   }
 
@@ -254,8 +255,8 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
 }
 
 void Servo::Impl::protect(TimeUs now_us, double period_s) {
-  protection.set_soft_limit_time_us(static_cast<std::int64_t>(session[param::kCurrentSoftLimit]) * 1000);
-  const SafeReason r = protection.update(sensors, period_s);
+  const SafeReason r =
+      protection.update(sensors, period_s, static_cast<std::int64_t>(session[param::kCurrentSoftLimit]) * 1000);
   if (safe == SafeReason::None && r != SafeReason::None) enter_safe_mode(r);
 
   // CH / CL: end the move when the current reaches the modifier's value.

@@ -16,12 +16,14 @@ physics::JointReading nominal() {
 }
 
 TEST(Protection, NominalNeverTrips) {
-  Protection p(ProtectionLimits{});
+  const ProtectionLimits lim;
+  Protection p(lim);
   for (int i = 0; i < 100000; ++i) ASSERT_EQ(p.update(nominal(), 1e-3), SafeReason::None);
 }
 
 TEST(Protection, TemperatureAtTheLimit) {
-  Protection p(ProtectionLimits{});
+  const ProtectionLimits lim;
+  Protection p(lim);
   auto s = nominal();
   s.case_temp_c = 84.9;
   EXPECT_EQ(p.update(s, 1e-3), SafeReason::None);
@@ -60,8 +62,27 @@ TEST(Protection, I2tBudgetTripsOnSustainedOverCurrent) {
   EXPECT_EQ(q.i2t_excess_a2s(), 0.0);
 }
 
+TEST(Protection, TheSoftLimitTimeInForceDecidesReasonOne) {
+  ProtectionLimits lim;
+  lim.peak_current_a = 100.0;   // isolate the soft limit
+  lim.i2t_budget_a2s = 1e9;
+  lim.soft_limit_time_us = 50'000;  // the model's default: 50 ms
+  auto s = nominal();
+  s.motor_current_a = lim.continuous_current_a + 0.1;
+  auto periods_to_trip = [&](auto&& update) {
+    int n = 0;
+    while (update(s) == SafeReason::None && n < 100000) ++n;
+    return n + 1;
+  };
+  Protection by_default(lim);
+  EXPECT_NEAR(periods_to_trip([&](const auto& r) { return by_default.update(r, 1e-3); }), 50, 1);
+  Protection in_force(lim);  // a session SCSL of 20 ms wins over the default
+  EXPECT_NEAR(periods_to_trip([&](const auto& r) { return in_force.update(r, 1e-3, 20'000); }), 20, 1);
+}
+
 TEST(Protection, TemperatureWinsOverOtherReasons) {
-  Protection p(ProtectionLimits{});
+  const ProtectionLimits lim;
+  Protection p(lim);
   auto s = nominal();
   s.case_temp_c = 90.0;
   s.bus_voltage_v = 20.0;
