@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace lss::servo {
 namespace {
@@ -13,11 +14,37 @@ namespace {
 /// Below this bus voltage the duty does not matter; avoids dividing by ~0.
 constexpr double kMinUsefulVoltage_v = 0.5;
 
-double clamp_stiffness(std::int32_t s) { return static_cast<double>(std::clamp<std::int32_t>(s, -10, 10)); }
+constexpr std::int32_t kMinStiffness = -10, kMaxStiffness = 10;
+
+/// The gain factor of every stiffness step and its square root, worked out
+/// once: a holding servo's period looks them up instead of calling exp2 and
+/// sqrt. The values are libm's own (exp2 of a run-time argument, as the law
+/// computed it every period before), so every duty is bit-identical.
+struct StiffnessTable {
+  double factor[kMaxStiffness - kMinStiffness + 1];
+  double sqrt_factor[kMaxStiffness - kMinStiffness + 1];
+};
+
+const StiffnessTable& stiffness_table() {
+  static const StiffnessTable table = [] {
+    StiffnessTable t{};
+    for (std::int32_t s = kMinStiffness; s <= kMaxStiffness; ++s) {
+      volatile double half = static_cast<double>(s) / 2.0;  // volatile: libm's exp2, never the compiler's
+      t.factor[s - kMinStiffness] = std::exp2(half);
+      t.sqrt_factor[s - kMinStiffness] = std::sqrt(t.factor[s - kMinStiffness]);
+    }
+    return t;
+  }();
+  return table;
+}
+
+std::size_t stiffness_index(std::int32_t s) {
+  return static_cast<std::size_t>(std::clamp(s, kMinStiffness, kMaxStiffness) - kMinStiffness);
+}
 
 }  // namespace
 
-double stiffness_gain_factor(std::int32_t stiffness) { return std::exp2(clamp_stiffness(stiffness) / 2.0); }
+double stiffness_gain_factor(std::int32_t stiffness) { return stiffness_table().factor[stiffness_index(stiffness)]; }
 
 physics::DriveCommand control_step(const ControlInput& in, const physics::JointReading& sensors,
                                    const ControllerMotor& motor, double period_s, ControllerState& state) {
@@ -56,11 +83,11 @@ physics::DriveCommand control_step(const ControlInput& in, const physics::JointR
   double duty = 0.0;
   switch (in.mode) {
     case DriveMode::Position: {
-      const std::int32_t step = in.moving ? in.angular_stiffness : in.holding_stiffness;
-      const double factor = stiffness_gain_factor(step);
+      const std::size_t step = stiffness_index(in.moving ? in.angular_stiffness : in.holding_stiffness);
+      const double factor = stiffness_table().factor[step];
       const double kp = (in.moving ? gains.kp_move_per_rad : gains.kp_hold_per_rad) * factor;
       // Damping grows with the square root of the stiffness: the damping ratio stays put.
-      const double kd = gains.kd_per_rad_s * std::sqrt(factor);
+      const double kd = gains.kd_per_rad_s * stiffness_table().sqrt_factor[step];
       const double p_ref = in.moving ? in.ref_position_rad : in.target_position_rad;
       const double v_ref = in.moving ? in.ref_velocity_rad_s : 0.0;
       double error = p_ref - sensors.position_rad;
@@ -78,10 +105,11 @@ physics::DriveCommand control_step(const ControlInput& in, const physics::JointR
       break;
     }
     case DriveMode::FullSpeed: {
-      const double factor = stiffness_gain_factor(in.holding_stiffness);
+      const std::size_t step = stiffness_index(in.holding_stiffness);
+      const double factor = stiffness_table().factor[step];
       const double kp = std::max(gains.kp_full_speed_per_rad, gains.kp_hold_per_rad * factor);
       const double error = in.target_position_rad - sensors.position_rad;
-      duty = kp * error - gains.kd_per_rad_s * std::sqrt(factor) * omega;
+      duty = kp * error - gains.kd_per_rad_s * stiffness_table().sqrt_factor[step] * omega;
       state.last_error = error;
       cmd.hold_reference = true;
       cmd.ref_position_rad = in.target_position_rad;

@@ -75,6 +75,14 @@ TEST(ControlLaw, StiffnessDoublesEveryTwoSteps) {
   EXPECT_DOUBLE_EQ(servo::stiffness_gain_factor(-99), 1.0 / 32.0) << "clamped to -10";
 }
 
+TEST(ControlLaw, StiffnessFactorsAreLibmsExp2BitForBit) {
+  // The law looks the factors up; they must be what exp2 gave when it was called every period.
+  for (std::int32_t s = -10; s <= 10; ++s) {
+    volatile double half = s / 2.0;
+    EXPECT_EQ(servo::stiffness_gain_factor(s), std::exp2(half)) << "AH/AS " << s;
+  }
+}
+
 TEST(ControlLaw, HoldingDutyGrowsWithAH) {
   double last = 0.0;
   for (std::int32_t ah = -10; ah <= 10; ++ah) {
