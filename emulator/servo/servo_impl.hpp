@@ -246,6 +246,10 @@ struct alignas(64) Servo::Impl {
   physics::DriveCommand limp_command() const;
 
   physics::DriveCommand control(const physics::JointReading& raw, TimeUs now_us, double period_s);
+  /// control()'s period of a driven (not limp) servo. Its own function so that
+  /// its one command is built in the caller's return slot: a copy of the
+  /// padded DriveCommand through the stack stalled on store forwarding.
+  physics::DriveCommand drive(TimeUs now_us, double period_s);
 
   /// Stuck (8) / blocked (9): the joint stays off its reference for a while
   /// (position modes: position error; wheel mode: speed error); at full duty and

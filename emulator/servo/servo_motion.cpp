@@ -237,7 +237,10 @@ physics::DriveCommand Servo::Impl::control(const physics::JointReading& raw, Tim
     limp_step(ctrl);
     return limp_command();
   }
+  return drive(now_us, period_s);
+}
 
+physics::DriveCommand Servo::Impl::drive(TimeUs now_us, double period_s) {
   double p_ref = 0.0, v_ref = 0.0;
   const ControlInput in = control_input(now_us, p_ref, v_ref);
   physics::JointReading believed = sensors;
