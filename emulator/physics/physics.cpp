@@ -145,37 +145,40 @@ std::vector<int> bind_joints(const mjModel& m, const std::vector<PlantJoint>& jo
 
 // ---------------------------------------------------------------- the plant
 
-struct MujocoPlant::Slot {
-  const ServoModel* model = nullptr;
-  int joint = -1;
-  int dof = -1;
-  int qpos_adr = -1;
-  // Constants of the motor, cached from the model.
+/// The constants of one servo model, cached for step() (no division there).
+struct MujocoPlant::ModelConstants {
+  double r25_ohm = 0.0, tempco_per_k = 0.0;   ///< R(T), as ServoModel::resistance_ohm
+  double min_resistance_ohm = 0.0;
   double ke = 0.0;
   double eta_ke = 0.0;
-  double passive_damping = 0.0;  ///< MJCF damping + Kv
-  double duty_limit = 0.0;
   double eta_ke_ke = 0.0;        ///< η·Ke·Ke: the back-EMF damping is this over R
-  double min_resistance_ohm = 0.0;
-  // The thermal network's constants per step (no division in step()).
+  double duty_limit = 0.0;
+  double idle_current_a = 0.0;
+  // The thermal network's constants per step.
   double g_wc_w_k = 0.0, g_ca_w_k = 0.0;          ///< conductances winding→case, case→ambient
   double dt_per_c_w = 0.0, dt_per_c_c = 0.0;      ///< period over the nodes' heat capacities
-  // Inputs.
-  DriveCommand cmd;
-  bool powered = true;
-  bool blocked = false;
+};
+
+/// What step() uses of a DriveCommand.
+struct MujocoPlant::Command {
+  double duty = 0.0;
+  bool bridge_enabled = false;
+};
+
+/// A joint's inputs and the state step() keeps between its two loops: one cache line.
+/// The thermal nodes, the applied duty and the volts live in its reading.
+struct alignas(64) MujocoPlant::Slot {
+  const ModelConstants* k = nullptr;
+  int dof = -1;
+  int qpos_adr = -1;
+  double passive_damping = 0.0;  ///< MJCF damping + Kv
   double external_torque_nm = 0.0;
   double extra_heat_w = 0.0;
-  // State of the current step.
-  bool driving = false;
-  double duty = 0.0;
   double resistance_ohm = 0.0;
   double conductance_s = 0.0;  ///< 1 / resistance_ohm
-  double volts = 0.0;
-  double motor_torque_nm = 0.0;
-  double winding_c = 25.0;
-  double case_c = 25.0;
-  JointReading reading;
+  bool powered = true;
+  bool blocked = false;
+  bool driving = false;
 };
 
 MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table) {
@@ -207,42 +210,61 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
 
   const std::vector<int> bound = bind_joints(*m_, config.joints);
   const std::map<std::string, std::string> marked = marked_joints(*m_);
-  slots_.resize(config.joints.size());
-  for (std::size_t i = 0; i < slots_.size(); ++i) {
+  static_assert(sizeof(Slot) == 64 && sizeof(Sensors) == 64);
+  const std::size_t n = config.joints.size();
+  // One row of constants per distinct model (rows are never added after this, so pointers stay valid).
+  std::vector<const ServoModel*> distinct;
+  std::vector<std::size_t> row(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto known = std::find(distinct.begin(), distinct.end(), models[i]);
+    row[i] = static_cast<std::size_t>(known - distinct.begin());
+    if (known != distinct.end()) continue;
+    distinct.push_back(models[i]);
+    const ServoModel& model = *models[i];
+    ModelConstants& k = constants_.emplace_back();
+    k.r25_ohm = model.r25_ohm;
+    k.tempco_per_k = model.resistance_tempco_per_k;
+    k.min_resistance_ohm = kMinResistanceFraction * model.r25_ohm;
+    k.ke = model.ke_v_s_rad;
+    k.eta_ke = model.kt_nm_a();
+    k.eta_ke_ke = k.eta_ke * k.ke;
+    k.duty_limit = model.duty_limit;
+    k.idle_current_a = model.idle_current_a;
+    k.g_wc_w_k = 1.0 / model.r_wc_k_w;
+    k.g_ca_w_k = 1.0 / model.r_ca_k_w;
+    k.dt_per_c_w = m_->opt.timestep / model.c_w_j_k;
+    k.dt_per_c_c = m_->opt.timestep / model.c_c_j_k;
+  }
+  models_ = models;
+  slots_.resize(n);
+  commands_.resize(n);
+  readings_.resize(n);
+  motor_torque_nm_.assign(n, 0.0);
+  joints_ = bound;
+  for (std::size_t i = 0; i < n; ++i) {
     Slot& s = slots_[i];
-    s.model = models[i];
-    s.joint = bound[i];
-    s.dof = m_->jnt_dofadr[s.joint];
-    s.qpos_adr = m_->jnt_qposadr[s.joint];
+    const ServoModel& model = *models_[i];
+    s.k = &constants_[row[i]];
+    s.dof = m_->jnt_dofadr[bound[i]];
+    s.qpos_adr = m_->jnt_qposadr[bound[i]];
     // The servo's edits go onto the joint's own values, unless the model says it holds them already.
-    const std::string name = mj_id2name(m_.get(), mjOBJ_JOINT, s.joint);
+    const std::string name = mj_id2name(m_.get(), mjOBJ_JOINT, bound[i]);
     const auto mark = marked.find(name);
     if (mark == marked.end()) {
       const JointEdit e = edited_joint({.armature_kg_m2 = m_->dof_armature[s.dof],
                                         .damping_nm_s_rad = m_->dof_damping[s.dof],
                                         .frictionloss_nm = m_->dof_frictionloss[s.dof]},
-                                       *s.model);
+                                       model);
       m_->dof_armature[s.dof] = e.armature_kg_m2;
       m_->dof_damping[s.dof] = e.damping_nm_s_rad;
       m_->dof_frictionloss[s.dof] = e.frictionloss_nm;
-    } else if (mark->second != s.model->name) {
+    } else if (mark->second != model.name) {
       throw PhysicsConfigError("joint \"" + name + "\" already holds the edits of an " + mark->second +
                                " (MJCF custom text \"" + kEditsMarker + "\"), but servo " +
                                std::to_string(static_cast<int>(config.joints[i].servo_id)) + " is an " +
-                               s.model->name + ": write the model again with --write-mjcf");
+                               model.name + ": write the model again with --write-mjcf");
     }
     s.passive_damping = m_->dof_damping[s.dof];
-    s.ke = s.model->ke_v_s_rad;
-    s.eta_ke = s.model->kt_nm_a();
-    s.duty_limit = s.model->duty_limit;
-    s.eta_ke_ke = s.eta_ke * s.ke;
-    s.min_resistance_ohm = kMinResistanceFraction * s.model->r25_ohm;
-    s.g_wc_w_k = 1.0 / s.model->r_wc_k_w;
-    s.g_ca_w_k = 1.0 / s.model->r_ca_k_w;
-    s.dt_per_c_w = m_->opt.timestep / s.model->c_w_j_k;
-    s.dt_per_c_c = m_->opt.timestep / s.model->c_c_j_k;
-    s.winding_c = ambient_c_;
-    s.case_c = ambient_c_;
   }
   d_.reset(mj_makeData(m_.get()));
   if (!d_) throw PhysicsConfigError("MuJoCo could not allocate the world's data");
@@ -250,11 +272,12 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
   mj_setConst(m_.get(), d_.get());
   mj_forward(m_.get(), d_.get());
   world_ = describe_world(*m_);
-  for (Slot& s : slots_) {
-    s.reading.position_rad = d_->qpos[s.qpos_adr];
-    s.reading.winding_temp_c = s.winding_c;
-    s.reading.case_temp_c = s.case_c;
-    s.reading.bus_voltage_v = supply_v_;
+  for (std::size_t i = 0; i < n; ++i) {
+    JointReading& r = readings_[i].r;
+    r.position_rad = d_->qpos[slots_[i].qpos_adr];
+    r.winding_temp_c = ambient_c_;
+    r.case_temp_c = ambient_c_;
+    r.bus_voltage_v = supply_v_;
   }
 }
 
@@ -262,27 +285,35 @@ MujocoPlant::~MujocoPlant() = default;
 
 std::size_t MujocoPlant::joint_count() const { return slots_.size(); }
 
-void MujocoPlant::command(std::size_t joint, const DriveCommand& cmd) { slots_.at(joint).cmd = cmd; }
+void MujocoPlant::command(std::size_t joint, const DriveCommand& cmd) {
+  commands_.at(joint) = {cmd.duty, cmd.bridge_enabled};
+}
 
 void MujocoPlant::step() {
   mjModel* m = m_.get();
   mjData* d = d_.get();
+  const std::size_t n = slots_.size();
   // The supply sags under the bus current of the previous step.
   const double v_bus = std::max(0.0, supply_v_ - supply_resistance_ohm_ * last_bus_current_a_);
 
-  for (Slot& s : slots_) {
-    s.driving = s.powered && s.cmd.bridge_enabled;
-    const double duty = std::isfinite(s.cmd.duty) ? s.cmd.duty : 0.0;
-    s.duty = s.driving ? std::clamp(duty, -s.duty_limit, s.duty_limit) : 0.0;
-    s.volts = s.powered ? v_bus : 0.0;
-    s.resistance_ohm = std::max(s.model->resistance_ohm(s.winding_c), s.min_resistance_ohm);
+  for (std::size_t i = 0; i < n; ++i) {
+    Slot& s = slots_[i];
+    const Command& c = commands_[i];
+    const ModelConstants& k = *s.k;
+    JointReading& out = readings_[i].r;
+    s.driving = s.powered && c.bridge_enabled;
+    const double duty = std::isfinite(c.duty) ? c.duty : 0.0;
+    out.duty_applied = s.driving ? std::clamp(duty, -k.duty_limit, k.duty_limit) : 0.0;
+    out.bus_voltage_v = s.powered ? v_bus : 0.0;
+    // R(T) as ServoModel::resistance_ohm, floored.
+    s.resistance_ohm = std::max(k.r25_ohm * (1.0 + k.tempco_per_k * (out.winding_temp_c - 25.0)), k.min_resistance_ohm);
     s.conductance_s = 1.0 / s.resistance_ohm;
     double damping = s.passive_damping;
     double drive_torque = 0.0;
     if (s.driving) {
       // Torque = η·Ke·(u·V − Ke·ω)/R: the u·V part is applied, the −Ke·ω part is damping.
-      drive_torque = s.eta_ke * s.duty * v_bus * s.conductance_s;
-      damping += s.eta_ke_ke * s.conductance_s;
+      drive_torque = k.eta_ke * out.duty_applied * v_bus * s.conductance_s;
+      damping += k.eta_ke_ke * s.conductance_s;
     }
     if (s.blocked) damping = kLockDamping_nm_s_rad;
     m->dof_damping[s.dof] = damping;
@@ -292,43 +323,43 @@ void MujocoPlant::step() {
   mj_step(m, d);
 
   double bus_current_a = 0.0;
-  for (Slot& s : slots_) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const Slot& s = slots_[i];
+    const ModelConstants& k = *s.k;
+    JointReading& out = readings_[i].r;
     const double omega = d->qvel[s.dof];
     const double r = s.resistance_ohm;
-    const double current = s.driving ? (s.duty * s.volts - s.ke * omega) * s.conductance_s : 0.0;
-    const double supply_current = s.powered ? std::abs(s.duty * current) + s.model->idle_current_a : 0.0;
-    s.motor_torque_nm = s.eta_ke * current;
+    const double duty = out.duty_applied;
+    const double current = s.driving ? (duty * out.bus_voltage_v - k.ke * omega) * s.conductance_s : 0.0;
+    const double supply_current = s.powered ? std::abs(duty * current) + k.idle_current_a : 0.0;
+    motor_torque_nm_[i] = k.eta_ke * current;
     // Two thermal nodes, explicit Euler (τ ≥ seconds ≫ the period).
+    const double winding_c = out.winding_temp_c;
+    const double case_c = out.case_temp_c;
     const double copper_w = current * current * r;
-    const double winding_to_case_w = (s.winding_c - s.case_c) * s.g_wc_w_k;
-    const double case_to_ambient_w = (s.case_c - ambient_c_) * s.g_ca_w_k;
-    s.winding_c += (copper_w - winding_to_case_w) * s.dt_per_c_w;
-    s.case_c += (winding_to_case_w - case_to_ambient_w + s.extra_heat_w) * s.dt_per_c_c;
-
-    JointReading& out = s.reading;
+    const double winding_to_case_w = (winding_c - case_c) * k.g_wc_w_k;
+    const double case_to_ambient_w = (case_c - ambient_c_) * k.g_ca_w_k;
+    out.winding_temp_c = winding_c + (copper_w - winding_to_case_w) * k.dt_per_c_w;
+    out.case_temp_c = case_c + (winding_to_case_w - case_to_ambient_w + s.extra_heat_w) * k.dt_per_c_c;
     out.position_rad = d->qpos[s.qpos_adr];
     out.velocity_rad_s = omega;
     out.motor_current_a = current;
     out.supply_current_a = supply_current;
-    out.bus_voltage_v = s.volts;
-    out.winding_temp_c = s.winding_c;
-    out.case_temp_c = s.case_c;
-    out.duty_applied = s.duty;
     bus_current_a += supply_current;
   }
   last_bus_current_a_ = bus_current_a;
 }
 
-const JointReading& MujocoPlant::reading(std::size_t joint) const { return slots_.at(joint).reading; }
+const JointReading& MujocoPlant::reading(std::size_t joint) const { return readings_.at(joint).r; }
 
 void MujocoPlant::set_powered(std::size_t joint, bool powered) {
-  Slot& s = slots_.at(joint);
-  s.powered = powered;
+  slots_.at(joint).powered = powered;
   if (!powered) {
-    s.reading.motor_current_a = 0.0;
-    s.reading.supply_current_a = 0.0;
-    s.reading.bus_voltage_v = 0.0;
-    s.reading.duty_applied = 0.0;
+    JointReading& r = readings_[joint].r;
+    r.motor_current_a = 0.0;
+    r.supply_current_a = 0.0;
+    r.bus_voltage_v = 0.0;
+    r.duty_applied = 0.0;
   }
 }
 
@@ -346,25 +377,24 @@ void MujocoPlant::set_extra_heat_w(std::size_t joint, double watts) {
   slots_.at(joint).extra_heat_w = std::isfinite(watts) ? watts : 0.0;
 }
 
-const ServoModel& MujocoPlant::servo_model(std::size_t joint) const { return *slots_.at(joint).model; }
+const ServoModel& MujocoPlant::servo_model(std::size_t joint) const { return *models_.at(joint); }
 
-double MujocoPlant::motor_torque_nm(std::size_t joint) const { return slots_.at(joint).motor_torque_nm; }
+double MujocoPlant::motor_torque_nm(std::size_t joint) const { return motor_torque_nm_.at(joint); }
 
 void MujocoPlant::set_position_rad(std::size_t joint, double position_rad) {
-  Slot& s = slots_.at(joint);
+  const Slot& s = slots_.at(joint);
   d_->qpos[s.qpos_adr] = position_rad;
   d_->qvel[s.dof] = 0.0;
   mj_forward(m_.get(), d_.get());
-  s.reading.position_rad = position_rad;
-  s.reading.velocity_rad_s = 0.0;
+  JointReading& r = readings_[joint].r;
+  r.position_rad = position_rad;
+  r.velocity_rad_s = 0.0;
 }
 
 void MujocoPlant::set_temperatures_c(std::size_t joint, double winding_c, double case_c) {
-  Slot& s = slots_.at(joint);
-  s.winding_c = winding_c;
-  s.case_c = case_c;
-  s.reading.winding_temp_c = winding_c;
-  s.reading.case_temp_c = case_c;
+  JointReading& r = readings_.at(joint).r;
+  r.winding_temp_c = winding_c;
+  r.case_temp_c = case_c;
 }
 
 void MujocoPlant::set_supply_resistance_ohm(double ohm) {
@@ -372,7 +402,7 @@ void MujocoPlant::set_supply_resistance_ohm(double ohm) {
 }
 
 std::string MujocoPlant::joint_name(std::size_t joint) const {
-  const char* name = mj_id2name(m_.get(), mjOBJ_JOINT, slots_.at(joint).joint);
+  const char* name = mj_id2name(m_.get(), mjOBJ_JOINT, joints_.at(joint));
   return name != nullptr ? name : "";
 }
 

@@ -107,7 +107,10 @@ class MujocoPlant final : public Plant {
   const mjData& data() const { return *d_; }
 
  private:
+  struct ModelConstants;
+  struct Command;
   struct Slot;
+  struct alignas(64) Sensors { JointReading r; };  ///< one cache line a servo
   ModelPtr m_;
   DataPtr d_;
   TimeUs period_us_ = 1000;
@@ -115,7 +118,17 @@ class MujocoPlant final : public Plant {
   double supply_resistance_ohm_ = 0.0;
   double ambient_c_ = 25.0;
   double last_bus_current_a_ = 0.0;
+  // Per servo, in slot order, split by use so that a period streams through
+  // small arrays: what the bus writes (commands_), what step() keeps (slots_),
+  // what the bus reads (readings_, which also hold the thermal nodes, the
+  // applied duty and the volts). The per-model constants are one row per model.
+  std::vector<ModelConstants> constants_;
+  std::vector<Command> commands_;
   std::vector<Slot> slots_;
+  std::vector<Sensors> readings_;
+  std::vector<double> motor_torque_nm_;
+  std::vector<const ServoModel*> models_;
+  std::vector<int> joints_;  ///< MuJoCo joint of each slot
   WorldGeometry world_;
 };
 

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "tests/physics/test_support.hpp"
@@ -306,6 +308,75 @@ TEST(PlantBus, ManyServosStepTogetherWithoutWarnings) {
   EXPECT_GT(plant.reading(1).position_rad, 0.1);
   EXPECT_LT(plant.reading(2).position_rad, -0.1);
   EXPECT_NEAR(plant.time_s(), 0.2, 1e-9);
+}
+
+TEST(PlantBus, EachServoOfAMixedBusHasItsOwnModelsMotorAndThermalConstants) {
+  // Blocked joints at full duty, no supply sag: each servo's current and heating
+  // are its model's alone, whatever its neighbours are (the plant keeps one row
+  // of constants per model and each slot must point at its own).
+  test::WarningGuard guard;
+  const std::vector<std::string> names = {"LSS-HS1", "LSS-ST1", "LSS-HT1", "LSS-ST1", "LSS-HS1"};
+  PlantConfig mixed;
+  mixed.supply_resistance_ohm = 0.0;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    PlantJoint j;
+    j.servo_id = static_cast<std::uint8_t>(i + 1);
+    j.model = names[i];
+    j.load.gravity = false;
+    mixed.joints.push_back(j);
+  }
+  MujocoPlant bus(mixed);
+  std::vector<std::unique_ptr<MujocoPlant>> alone;
+  for (const std::string& name : names) alone.push_back(std::make_unique<MujocoPlant>(single_servo(name, {.gravity = false})));
+  const double duty = 0.8;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    bus.set_blocked(i, true);
+    alone[i]->set_blocked(0, true);
+    bus.set_extra_heat_w(i, 0.5 * static_cast<double>(i));
+    alone[i]->set_extra_heat_w(0, 0.5 * static_cast<double>(i));
+  }
+  for (int k = 0; k < 2000; ++k) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      bus.command(i, DriveCommand{.bridge_enabled = true, .duty = duty});
+      alone[i]->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
+      alone[i]->step();
+    }
+    bus.step();
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const JointReading& a = alone[i]->reading(0);
+    const JointReading& b = bus.reading(i);
+    EXPECT_EQ(bus.servo_model(i).name, names[i]);
+    EXPECT_NEAR(b.motor_current_a, a.motor_current_a, 1e-6 * a.motor_current_a) << names[i] << " in slot " << i;
+    EXPECT_NEAR(b.supply_current_a, a.supply_current_a, 1e-6 * a.supply_current_a) << names[i];
+    EXPECT_NEAR(b.winding_temp_c, a.winding_temp_c, 1e-6) << names[i];
+    EXPECT_NEAR(b.case_temp_c, a.case_temp_c, 1e-6) << names[i];
+    EXPECT_NEAR(bus.motor_torque_nm(i), alone[i]->motor_torque_nm(0), 1e-6 * std::abs(alone[i]->motor_torque_nm(0)));
+    EXPECT_GT(b.winding_temp_c, 26.0) << "2 s of stall heats the winding";
+  }
+  // The models' stall torques differ (Ke), so a slot reading another's row would show.
+  EXPECT_GT(std::abs(bus.motor_torque_nm(0) - bus.motor_torque_nm(1)), 0.05);
+  EXPECT_GT(std::abs(bus.motor_torque_nm(1) - bus.motor_torque_nm(2)), 0.05);
+  // Released, each runs up to its own model's speed (back-EMF damping η·Ke²/R).
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    bus.set_blocked(i, false);
+    alone[i]->set_blocked(0, false);
+  }
+  for (int k = 0; k < 500; ++k) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      bus.command(i, DriveCommand{.bridge_enabled = true, .duty = duty});
+      alone[i]->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
+      alone[i]->step();
+    }
+    bus.step();
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const double v = alone[i]->reading(0).velocity_rad_s;
+    EXPECT_NEAR(bus.reading(i).velocity_rad_s, v, 1e-3 * v) << names[i] << " in slot " << i;
+  }
+  EXPECT_GT(std::abs(bus.reading(0).velocity_rad_s - bus.reading(1).velocity_rad_s), 0.5);
+  EXPECT_GT(std::abs(bus.reading(1).velocity_rad_s - bus.reading(2).velocity_rad_s), 0.5);
+  EXPECT_EQ(bus.warning_count(), 0);
 }
 
 TEST(PlantInput, NonFiniteCommandsAreHarmless) {
