@@ -49,6 +49,7 @@ Bus::Impl::Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromS
   plant->set_ambient_dc(env.ambient_dc);
   servo::ServoTiming timing{config.boot_delay_us, config.reply_latency_us};
   slots.resize(config.servos.size());
+  listeners.resize(slots.size());
   for (std::size_t i = 0; i < slots.size(); ++i) {
     const auto& sc = config.servos[i];
     servo::ServoIdentity identity{sc.model, sc.serial != 0 ? sc.serial : derive_serial(config.name, i),

@@ -14,6 +14,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <span>
 #include <string>
@@ -22,6 +23,7 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/servo/servo.hpp"
+#include "protocol/frame.hpp"
 #include "protocol/parser.hpp"
 
 namespace lss::bus::detail {
@@ -156,10 +158,30 @@ struct Bus::Impl {
   mutable bool servo_deadlines_dirty = true;
   mutable detail::Ticks earliest_servo_deadline = detail::kNeverTicks;
   mutable std::size_t earliest_servo_slot = 0;
-  void servos_changed() { servo_deadlines_dirty = true; }
-  /// Only slot i's servo may have changed its timer: the earliest is kept
-  /// without a scan unless i held it and its timer moved later.
+  void servos_changed() { servo_deadlines_dirty = listeners_dirty = true; }
+  /// Only slot i's servo may have changed its timer (or what it listens to):
+  /// the earliest is kept without a scan unless i held it and its timer moved later.
   void servo_changed(std::size_t i);
+  /// What deliver() asks of every servo for every frame, in one small array so
+  /// that a frame does not visit 251 servos: whether its slot is powered, the
+  /// baud it listens at and the IDs it answers to. Kept as the servo timers
+  /// are: servo_changed(i) refreshes slot i, servos_changed() all of them
+  /// (before the next frame). The alias is the bus's own (set_alias).
+  struct Listener {
+    std::uint32_t baud = 0;  ///< Servo::session_baud()
+    std::int16_t alias = -1;  ///< the duplicate_id fault's extra ID, or -1
+    std::uint8_t id = 0;      ///< Servo::session_id()
+    bool powered = false;
+    /// As Servo::addressed_by.
+    bool addressed_by(std::uint8_t frame_id) const {
+      return frame_id == id || frame_id == protocol::kBroadcastId || alias == frame_id;
+    }
+  };
+  std::vector<Listener> listeners;
+  bool listeners_dirty = true;
+  void refresh_listener(std::size_t i);
+  /// Sets the extra ID slot i's servo answers to (the duplicate_id fault).
+  void set_alias(std::size_t i, std::optional<std::uint8_t> alias);
   struct ObserverEntry {
     BusObserver* observer;  ///< null: removed while notifying (erased after)
     EventMask events;

@@ -53,7 +53,7 @@ bool Bus::Impl::remove_fault(std::string_view id, FaultChange change) {
   announce_fault(it->active, change);
   faults.erase(it);
   if (was_duplicate)
-    for (std::size_t i : affected) slots[i].servo->set_alias_id(std::nullopt);
+    for (std::size_t i : affected) set_alias(i, std::nullopt);
   reapply(affected);
   return true;
 }

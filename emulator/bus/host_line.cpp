@@ -65,12 +65,17 @@ void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
   const TimeUs t = now_us();
   if (wants(kFrameEvents)) announce_frame(frame, baud, t);
   for (std::size_t i = 0; i < slots.size(); ++i) {
-    Slot& s = slots[i];
-    if (!s.powered) continue;
-    if (s.servo->session_baud() != baud) {
-      if (s.servo->addressed_by(frame.id)) ++counters.frames_unheard;
+    if (listeners_dirty) {  // (also if a servo's frame made someone change the servos)
+      for (std::size_t k = 0; k < slots.size(); ++k) refresh_listener(k);
+      listeners_dirty = false;
+    }
+    const Listener& l = listeners[i];
+    if (!l.powered) continue;
+    if (l.baud != baud) {
+      if (l.addressed_by(frame.id)) ++counters.frames_unheard;
       continue;
     }
+    Slot& s = slots[i];
     bool deaf = false;
     std::optional<std::uint8_t> alias;
     bool has_duplicate = false;
@@ -82,8 +87,8 @@ void Bus::Impl::deliver(const protocol::Frame& frame, std::uint32_t baud) {
         if (rng.chance(f.active.spec.probability)) alias = f.active.spec.as_id;
       }
     }
-    if (has_duplicate) s.servo->set_alias_id(alias);
-    if (!s.servo->addressed_by(frame.id)) continue;  // not for it: Servo::on_frame would do nothing
+    if (has_duplicate) set_alias(i, alias);
+    if (!listeners[i].addressed_by(frame.id)) continue;  // not for it: Servo::on_frame would do nothing
     if (deaf) {
       ++counters.frames_unheard;
       continue;

@@ -29,7 +29,20 @@ Bus::Impl::Ticks Bus::Impl::earliest_servo() const {
   return earliest_servo_deadline;
 }
 
+void Bus::Impl::refresh_listener(std::size_t i) {
+  Listener& l = listeners[i];
+  l.baud = slots[i].servo->session_baud();
+  l.id = slots[i].servo->session_id();
+  l.powered = slots[i].powered;
+}
+
+void Bus::Impl::set_alias(std::size_t i, std::optional<std::uint8_t> alias) {
+  slots[i].servo->set_alias_id(alias);
+  listeners[i].alias = alias ? std::int16_t{*alias} : std::int16_t{-1};
+}
+
 void Bus::Impl::servo_changed(std::size_t i) {
+  refresh_listener(i);
   if (servo_deadlines_dirty) return;
   const Ticks d = servo_deadline(i);
   if (d < earliest_servo_deadline || (d == earliest_servo_deadline && i < earliest_servo_slot)) {

@@ -268,6 +268,52 @@ TEST(Wire, ServoAtAnotherBaudHearsGarbageAndStaysSilent) {
   EXPECT_EQ(r.text(), "*5QID5\r");
 }
 
+TEST(Wire, WhoHearsAFrameFollowsEachServosBaudIdAliasAndPower) {
+  // The bus keeps what every servo listens to between frames: each change below
+  // must reach the next frame (who answers, and frames_unheard for a servo
+  // addressed at another baud).
+  Rig r({5, 6});
+  TimeUs t = kBooted;
+  auto unheard = [&] { return r.bus->counters().frames_unheard; };
+  r.send("#5CB9600\r", t);
+  r.bus->power(0, bus::PowerAction::Cycle, t += 10'000);  // a power cycle, not a RESET, makes it listen at 9600
+  t += kBooted;
+  r.send("#5QID\r", t);
+  r.bus->advance_to(t += 10'000);
+  EXPECT_EQ(r.text(), "") << "servo 5 now listens at 9600";
+  EXPECT_EQ(unheard(), 1u);
+  r.send("#5QID\r", t, 9600);
+  r.bus->advance_to(t += 50'000);
+  EXPECT_EQ(r.text(), "*5QID5\r");
+  // An alias taken at 115200 counts a 9600 frame to it as unheard.
+  bus::FaultSpec dup;
+  dup.kind = bus::FaultKind::DuplicateId;
+  dup.servo = 6;
+  dup.as_id = 7;
+  const auto fault = r.bus->add_fault(dup, t);
+  r.send("#7QID\r", t);
+  r.bus->advance_to(t += 10'000);
+  EXPECT_EQ(r.text(), "*5QID5\r*6QID6\r") << "servo 6 answers to its alias";
+  r.send("#7QID\r", t, 9600);
+  r.bus->advance_to(t += 50'000);
+  EXPECT_EQ(unheard(), 2u) << "servo 6 at 115200 missed a frame to its alias";
+  r.bus->remove_fault(fault.id, t);
+  r.send("#7QID\r", t, 9600);
+  r.bus->advance_to(t += 50'000);
+  EXPECT_EQ(unheard(), 2u) << "without the fault nobody is 7";
+  r.send("#6QID\r", t, 9600);
+  r.bus->advance_to(t += 50'000);
+  EXPECT_EQ(unheard(), 3u);
+  r.bus->power(1, bus::PowerAction::Off, t);
+  r.send("#6QID\r", t, 9600);
+  r.bus->advance_to(t += 50'000);
+  EXPECT_EQ(unheard(), 3u) << "an unpowered servo hears nothing, missed or not";
+  r.bus->power(1, bus::PowerAction::On, t);
+  r.send("#6QID\r", t += kBooted);
+  r.bus->advance_to(t += 10'000);
+  EXPECT_EQ(r.text(), "*5QID5\r*6QID6\r*6QID6\r");
+}
+
 TEST(Wire, BaudChangeMidFrameLosesThatFrame) {
   Rig r({5});
   r.send("#5Q", kBooted, 115200);
