@@ -54,7 +54,7 @@ Bus::Impl::Impl(BusConfig cfg, std::unique_ptr<physics::Plant> p, servo::EepromS
     const auto& sc = config.servos[i];
     servo::ServoIdentity identity{sc.model, sc.serial != 0 ? sc.serial : derive_serial(config.name, i),
                                   sc.factory_id, config.baud};
-    slots[i].servo = std::make_unique<servo::Servo>(identity, timing, store);
+    slots[i].servo.emplace(identity, timing, store);
     slots[i].reply_fn = [this, i](const protocol::Reply& reply, TimeUs ready_us) {
       enqueue_reply(i, reply, ready_us);
     };

@@ -129,9 +129,11 @@ struct Bus::Impl {
   using HostByte = detail::HostByte;
 
   struct Slot {
-    std::unique_ptr<servo::Servo> servo;
-    servo::ReplyFn reply_fn;
+    /// Held in the slot (always engaged once the bus is built), not behind a
+    /// pointer of its own: the control loop reaches all 251 in order each period.
+    std::optional<servo::Servo> servo;
     bool powered = false;
+    servo::ReplyFn reply_fn;
     Ticks tx_free = 0;              ///< when this servo's own transmitter is free
     TimeUs last_tick_us = -1;    ///< guards against a deadline that does not move
     double direct_torque_mnm = 0.0;
