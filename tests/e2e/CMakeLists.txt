@@ -35,8 +35,9 @@ set_tests_properties(e2e_timing PROPERTIES RUN_SERIAL TRUE)
 # (--bench N, docs/benchmarks.md).
 add_executable(lss_slots_loop slots_loop.cpp)
 add_test(NAME e2e_broadcast_slots COMMAND lss_slots_loop --lss-emu $<TARGET_FILE:lss-emu>)
-# Run alone: it keeps a 60 Hz loop against the daemon's real-time wire for 10 s.
-set_tests_properties(e2e_broadcast_slots PROPERTIES LABELS e2e TIMEOUT 120 RUN_SERIAL TRUE)
+# It keeps a 60 Hz loop against the daemon's real-time wire for 10 s: beside light tests, never
+# beside another real-time loop or the browser (the lss_realtime lock, below).
+set_tests_properties(e2e_broadcast_slots PROPERTIES LABELS e2e TIMEOUT 120 RESOURCE_LOCK lss_realtime)
 
 # The control API's end-to-end tests (test_control_*.py, test_faults_*.py).
 include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
@@ -51,15 +52,31 @@ foreach(t emulator control plugin install readme)
 endforeach()
 add_test(NAME example_host_test COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/host-test)
 set_tests_properties(example_host_test PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
-# The hexapod walker (examples/hexapod/): a 30 s walk at 60 Hz in real time, about a minute;
-# alone on the machine, as its reads and its walk keep the wall clock.
+# The hexapod walker (examples/hexapod/): a 30 s walk at 60 Hz in real time, about 45 s. Its reads
+# and its walk keep the wall clock, with margins for a loaded machine (a read is incomplete only
+# after 1 s; 10 cm in 10 s where it walks ~45): beside light tests, never beside the other
+# real-time loop or the browser (the lss_realtime lock).
 add_test(NAME example_hexapod COMMAND ${LSS_PYTEST} ${PROJECT_SOURCE_DIR}/examples/hexapod)
-set_tests_properties(example_hexapod PROPERTIES LABELS e2e TIMEOUT 240 RUN_SERIAL TRUE ENVIRONMENT "${LSS_PYTEST_ENV}")
+set_tests_properties(example_hexapod PROPERTIES LABELS e2e TIMEOUT 240 RESOURCE_LOCK lss_realtime
+                     ENVIRONMENT "${LSS_PYTEST_ENV}")
 # RFC 2217 through pyserial's own client (rfc2217://), written with the package's fixtures.
 add_test(NAME e2e_rfc2217 COMMAND ${LSS_PYTEST} ${CMAKE_CURRENT_SOURCE_DIR}/test_rfc2217.py)
 set_tests_properties(e2e_rfc2217 PROPERTIES LABELS e2e TIMEOUT 120 ENVIRONMENT "${LSS_PYTEST_ENV}")
 # The dashboard in headless Chromium (Debian's chromium, chromium-driver, python3-selenium):
-# label "browser" too, so `ctest -L browser` runs it alone. The browser is heavy: serial.
+# label "browser" too, so `ctest -L browser` runs it alone. The browser takes about a core: it
+# shares the machine with light tests only (the lss_realtime lock keeps the real-time loops away).
 add_test(NAME e2e_dashboard COMMAND ${LSS_E2E_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_dashboard.py -v)
-set_tests_properties(e2e_dashboard PROPERTIES LABELS "e2e;browser" RUN_SERIAL TRUE TIMEOUT 240
+set_tests_properties(e2e_dashboard PROPERTIES LABELS "e2e;browser" RESOURCE_LOCK lss_realtime TIMEOUT 240
                      ENVIRONMENT "${LSS_E2E_ENV}")
+
+# A fresh clone has no Testing/Temporary/CTestCostData.txt, so `ctest -j` would start the tests in
+# the order they are declared and end on a long one alone. COST (about the seconds each takes on
+# the 2-core CI machine) starts the longest first; after a run, ctest's own measurements take over.
+foreach(entry "example_hexapod:45" "e2e_crash_safety:43" "e2e_dashboard:21" "e2e_test_faults_physical:17"
+        "e2e_flood_rfc2217:12" "e2e_flood_pty:12" "e2e_flood_tcp:12" "e2e_test_control_events:12"
+        "e2e_broadcast_slots:11" "python_install:11" "e2e_test_faults_wire:9")
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 seconds)
+  set_tests_properties(${name} PROPERTIES COST ${seconds})
+endforeach()

@@ -217,8 +217,15 @@ class ControlDaemon(Daemon):
         self.start()
         self.url = self.ready["control"]
         self.port = self.open_pty(timeout=0)
-        # Servos listen after the boot delay.
-        time.sleep(boot_delay + 0.2)
+        # Servos listen after the boot delay, counted on the daemon's clock: wait until the API says
+        # none is booting any more (a loaded machine may finish the boot later than a fixed sleep).
+        time.sleep(boot_delay)
+        try:
+            wait_until(lambda: all(s["power_state"] != "booting" for s in self.get("/v1/servos?brief=1")[1]),
+                       boot_delay + 10.0, interval_s=0.02, what="every servo past its boot")
+        except BaseException:
+            self.close()
+            raise
 
     def stderr(self):
         return self.log()

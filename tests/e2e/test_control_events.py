@@ -41,10 +41,10 @@ class Stream:
         self.events = []  # (id, event, data)
         self.closed = False
 
-    def pump(self, seconds):
-        """Reads for `seconds` (or until the server closes)."""
+    def pump(self, seconds, until=None):
+        """Reads for `seconds` (or until the server closes, or until `until(self)` holds)."""
         end = time.monotonic() + seconds
-        while time.monotonic() < end and not self.closed:
+        while time.monotonic() < end and not self.closed and not (until and until(self)):
             self.sock.settimeout(max(0.01, end - time.monotonic()))
             try:
                 chunk = self.sock.recv(65536)
@@ -190,7 +190,7 @@ class SlowReader(unittest.TestCase):
             self.assertLess(grown, 32 * 1024, "the daemon grew by %d KiB" % grown)
             # The bus went on: a query is answered, and a new stream works.
             self.assertEqual(d.value(1, "QID"), 1)
-            t = Stream(d.url, "state_hz=10").pump(1.0)
+            t = Stream(d.url, "state_hz=10").pump(5.0, until=lambda t: len(t.of("state")) >= 3)
             self.assertGreaterEqual(len(t.of("state")), 3)
             t.close()
             s.close()
@@ -207,10 +207,10 @@ class Token(unittest.TestCase):
             with Daemon("--control", "127.0.0.1:0", "--control-token-file", token_file, "--physics", "kinematic",
                         boot_delay=0) as d:
                 url = d.ready["control"]
-                s = Stream(url, "state_hz=10").pump(2.0)
+                s = Stream(url, "state_hz=10").pump(5.0, until=lambda s: s.status is not None)
                 self.assertEqual(s.status, 401)
                 s.close()
-                s = Stream(url, "state_hz=10", token=TOKEN).pump(1.0)
+                s = Stream(url, "state_hz=10", token=TOKEN).pump(5.0, until=lambda s: len(s.of("state")) >= 3)
                 self.assertEqual(s.status, 200)
                 self.assertGreaterEqual(len(s.of("state")), 3)
                 s.close()

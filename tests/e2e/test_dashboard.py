@@ -4,11 +4,13 @@ headless Chromium (Debian's chromium + chromium-driver, python3-selenium)
 against real daemons started with the harness. One daemon (the 4-DOF arm,
 servos 1-4) and one browser serve most cases, in order; a second daemon
 checks the token. The heat fault is added early (test 2) and its safe mode
-checked late (test 8): the ~15 s a 100 W fault takes to reach 85 °C pass
-while the other cases run.
+checked late (test 8), in a 60 °C room (HOT_ROOM_DC: the servos start at the
+ambient): the ~10 s a 100 W fault takes from there to 85 °C pass while the
+other cases run (from a 25 °C room it took ~25 s, 15 s of them waiting).
 
 With LSS_DASHBOARD_SCREENSHOTS=DIR it also writes the README's screenshots
-(1280x800): dashboard-table.png, dashboard-panel.png, dashboard-world.png."""
+(1280x800): dashboard-table.png, dashboard-panel.png, dashboard-world.png,
+in a 25 °C room (the README's figures)."""
 
 import io
 import json
@@ -31,6 +33,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ARM = os.path.join(HERE, "..", "..", "models", "arm-4dof.xml")
 TOKEN = "dash-e2e-0123456789abcdef"
 BOOT_S = 1.5
+HOT_ROOM_DC = 600
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--disable-quic",
          "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--window-size=1280,800", "--hide-scrollbars"]
@@ -62,7 +65,13 @@ class Dashboard(unittest.TestCase):
     def setUpClass(cls):
         cls.t0 = time.monotonic()
         cls.work = tempfile.mkdtemp(prefix="lss-dash-")
-        cls.d = ControlDaemon(servos="1-4", boot_delay=BOOT_S, extra=["--mjcf", ARM])
+        extra = ["--mjcf", ARM]
+        if not os.environ.get("LSS_DASHBOARD_SCREENSHOTS"):
+            room = os.path.join(cls.work, "hot-room.toml")
+            with open(room, "w") as f:
+                f.write("ambient_dc = %d\n" % HOT_ROOM_DC)
+            extra += ["--config", room]
+        cls.d = ControlDaemon(servos="1-4", boot_delay=BOOT_S, extra=extra)
         cls.api = cls.d.get
         try:
             cls.b = browser(cls.work)

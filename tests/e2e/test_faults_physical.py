@@ -5,12 +5,19 @@ safe mode 3; brownout (supply low) → QV low and safe mode 2; power cycle →
 silence for the boot delay, then answers with the session lost; external
 torque → a limp joint moves. Removing the cause (and a RESET for a latched
 safe mode) restores normal behaviour."""
+import os
+import shutil
+import tempfile
 import time
 import unittest
 
 from lss_harness import ControlDaemon as Daemon, wait_until
 
 BOOT_S = 1.0
+# The heat case's room: the servos start at the ambient (their case at 70 °C), so 100 W into
+# the case's 40 J/K (models/servo-models.toml) has 15 K to climb to the 85 °C limit, about
+# 6 s, where a 25 °C room takes 60 K and 25 s of waiting.
+HOT_ROOM_DC = 700
 
 
 class PhysicalFaults(unittest.TestCase):
@@ -21,8 +28,12 @@ class PhysicalFaults(unittest.TestCase):
         self.d.close()
 
     def reset_and_wait(self, sid):
+        """RESET, then wait for the boot it starts to end (on the daemon's clock, which a loaded
+        machine may run late): a command sent before that would be lost in the boot silence."""
         self.d.send("#%dRESET\r" % sid)
-        time.sleep(BOOT_S + 0.3)
+        wait_until(lambda: self.d.servo(sid)["power_state"] == "booting", 2.0, interval_s=0.02, what="RESET booting")
+        wait_until(lambda: self.d.servo(sid)["power_state"] != "booting", BOOT_S + 10.0, interval_s=0.02,
+                   what="booted after RESET")
 
     def test_block_stalls_with_rising_current(self):
         self.d.send("#1D0\r")
@@ -47,18 +58,6 @@ class PhysicalFaults(unittest.TestCase):
         self.d.send("#1D900\r")
         wait_until(lambda: (lambda p: p is not None and abs(p - 900) < 30)(self.d.value(1, "QD")), 5.0,
                    what="reaches 90.0 deg once unblocked")
-
-    def test_heat_raises_qt_until_safe_mode_3(self):
-        t0 = self.d.value(1, "QT")
-        fid = self.d.add_fault(kind="heat", servo=1, watts=100)
-        wait_until(lambda: (lambda t: t is not None and t > t0 + 20)(self.d.value(1, "QT")), 10.0,
-                   what="QT rising above %d" % t0)
-        wait_until(lambda: self.d.value(1, "Q1") == 3, 120.0, interval_s=0.5, what="safe mode reason 3")
-        self.assertEqual(self.d.value(1, "Q"), 10)
-        self.assertGreaterEqual(self.d.servo(1)["temperature_dc"], 850)
-        self.assertEqual(self.d.servo(1)["safe_mode_reason"], 3)
-        self.assertEqual(self.d.value(2, "Q1"), 0)  # the other servo is fine
-        self.d.remove_fault(fid)
 
     def test_brownout_lowers_qv_and_trips_safe_mode_2(self):
         self.assertGreater(self.d.value(1, "QV"), 6000)
@@ -105,6 +104,35 @@ class PhysicalFaults(unittest.TestCase):
         fid = self.d.add_fault(kind="external_torque", servo=1, torque_mnm=300)
         wait_until(lambda: (lambda p: p is not None and abs(p - p0) > 100)(self.d.value(1, "QD")), 5.0,
                    what="limp joint pushed away from %d" % p0)
+        self.d.remove_fault(fid)
+
+
+class Heat(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="lss-e2e-heat-")
+        config = os.path.join(self.tmp, "hot-room.toml")
+        with open(config, "w") as f:
+            f.write("ambient_dc = %d\n" % HOT_ROOM_DC)
+        self.d = Daemon(servos="1-2", boot_delay=BOOT_S, extra=["--config", config])
+
+    def tearDown(self):
+        self.d.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_heat_raises_qt_until_safe_mode_3(self):
+        t0 = self.d.value(1, "QT")
+        self.assertIsNotNone(t0)
+        self.assertGreaterEqual(t0, HOT_ROOM_DC - 20)  # the case starts at the room's temperature
+        self.assertLess(t0, 850)  # below the limit before the fault: the safe mode below is the heat's
+        self.assertEqual(self.d.value(1, "Q1"), 0)
+        fid = self.d.add_fault(kind="heat", servo=1, watts=100)
+        wait_until(lambda: (lambda t: t is not None and t > t0 + 20)(self.d.value(1, "QT")), 10.0,
+                   what="QT rising above %d" % t0)
+        wait_until(lambda: self.d.value(1, "Q1") == 3, 120.0, interval_s=0.5, what="safe mode reason 3")
+        self.assertEqual(self.d.value(1, "Q"), 10)
+        self.assertGreaterEqual(self.d.servo(1)["temperature_dc"], 850)
+        self.assertEqual(self.d.servo(1)["safe_mode_reason"], 3)
+        self.assertEqual(self.d.value(2, "Q1"), 0)  # the other servo, in the same room, is fine
         self.d.remove_fault(fid)
 
 

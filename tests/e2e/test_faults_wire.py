@@ -92,7 +92,7 @@ class WireFaults(unittest.TestCase):
         self.assertGreater(len(junk), 50)
         self.assertGreater(self.counters()["noise_bytes"], 0)
         self.d.remove_fault(fid)
-        self.d.drain(0.05)
+        self.d.drain(0.2)  # noise already on the wire when the fault went still arrives; a late daemon spreads it
         self.assertEqual(self.d.read_for(0.2), b"")
         self.assertNormal()
 
