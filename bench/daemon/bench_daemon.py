@@ -256,11 +256,13 @@ def other_cpu(cpu):
     return rest[0] if rest else None
 
 
-def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None):
+def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None, worlds=1):
     """CPU seconds of one bare mj_step of `mjcf` (lss_bench_physics --bare-mjcf: its thread's CPU time),
     back to back or, paced, one a millisecond (caches cold between steps, as in the daemon); on CPU
-    `cpu` if given (see pin)."""
-    out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps)] + (["--paced"] if paced else []),
+    `cpu` if given (see pin). With worlds > 1: a step of one of that many separate copies of the
+    model, stepped in turn (as a daemon's buses are separate worlds)."""
+    out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps), "--worlds", str(worlds)] +
+                         (["--paced"] if paced else []),
                          stdout=subprocess.PIPE, preexec_fn=lambda: pin(os.getpid(), cpu),
                          universal_newlines=True, check=True).stdout
     return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6

@@ -8,10 +8,11 @@
 // between this ratio and the daemon's (bench/daemon/cost_vs.py) is what
 // serving real time costs on the machine.
 //
-//   lss_bench_bus_cost [--rounds N] [--ticks N] [--host [--inline]] [-- lss-emu options...]
+//   lss_bench_bus_cost [--rounds N] [--ticks N] [--hold] [--host [--inline]] [-- lss-emu options...]
 //
 // Idle (default): the booted bus left alone (steps inline, as the daemon's
-// quiet bus). --host: a host at the bus's baud (921600 unless lss-emu options
+// quiet bus): every servo limp. --hold: the same after "#254D0" and a second
+// of settling, so every servo holds its position (the control law runs). --host: a host at the bus's baud (921600 unless lss-emu options
 // are given) sends #<id>QD to every configured ID in turn, each as soon as
 // the previous reply's last byte is out (the cost_vs.py --host loop, in
 // virtual time); the plant steps on its worker, as the
@@ -53,13 +54,15 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int rounds = 7, ticks = 500;
-  bool host = false, steps_inline = false;
+  bool host = false, steps_inline = false, hold = false;
   std::vector<const char*> emu_args = {"lss-emu", "--servos", "0-250", "--baud", "921600"};
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rounds") == 0 && i + 1 < argc) {
       rounds = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--ticks") == 0 && i + 1 < argc) {
       ticks = std::max(10, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--hold") == 0) {
+      hold = true;
     } else if (std::strcmp(argv[i], "--host") == 0) {
       host = true;
     } else if (std::strcmp(argv[i], "--inline") == 0) {
@@ -69,7 +72,7 @@ int main(int argc, char** argv) {
       emu_args.insert(emu_args.end(), argv + i + 1, argv + argc);
       break;
     } else {
-      std::fprintf(stderr, "usage: %s [--rounds N] [--ticks N] [--host [--inline]] [-- lss-emu options...]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--rounds N] [--ticks N] [--hold] [--host [--inline]] [-- lss-emu options...]\n", argv[0]);
       return 2;
     }
   }
@@ -97,6 +100,12 @@ int main(int argc, char** argv) {
 
   TimeUs now = bus->config().boot_delay_us + 200'000;  // booted, settled
   bus->advance_to(now);
+  if (hold) {  // every servo to 0 degrees, then a second to get there and settle
+    const std::string q = "#254D0\r";
+    bus->host_write(std::span(reinterpret_cast<const std::uint8_t*>(q.data()), q.size()), now, bo.baud);
+    now += 1'000'000;
+    bus->advance_to(now);
+  }
   threaded->wait_idle();
   auto& mj = dynamic_cast<physics::MujocoPlant&>(threaded->inner());
   mjModel* m = mj_copyModel(nullptr, &mj.model());
@@ -144,7 +153,7 @@ int main(int argc, char** argv) {
   }
   mj_deleteData(d);
   mj_deleteModel(m);
-  const std::string what = !host ? "idle"
+  const std::string what = !host ? (hold ? "holding" : "idle")
                                  : "full-speed host at " + std::to_string(bo.baud) + (steps_inline ? ", steps inline" : "");
   std::printf("bus cost (%s, %zu servos, in virtual time): %.2f us per physics tick, bare mj_step %.2f us, "
               "ratio %.3f (median of %d rounds of %d ticks; rounds:",

@@ -4,8 +4,10 @@ Writes a config of --buses buses of --servos servos each (IDs from 0, real timin
 nobody talking), starts the daemon and measures exec -> READY, then over --seconds: the
 "physics behind real time" warnings in its log (start-up included), the late physics ticks
 and re-syncs each bus reports (GET /v1/bus), and the daemon's CPU. Beside it, in the same
-run, a bare mj_step of one bus's model (--write-mjcf of that bus) times the bus count: the
-ratio daemon CPU / bare CPU.
+run, the bare steps of as many separate copies of one bus's model (--write-mjcf of that bus),
+stepped in turn as the daemon's buses are separate worlds: the ratio daemon CPU / bare CPU. The
+figure against one copy stepped that many times (its data stays in cache: 3.5-5 % cheaper a
+step) is printed beside it, as the ratio was taken before 2026-12-24.
 
     /usr/bin/python3 bench/daemon/scale.py --build build [--buses 4] [--servos 251] [--seconds 60]
 """
@@ -71,12 +73,14 @@ def main():
         p.wait(30)
         log = open(log_path, errors="replace").read()
         behind = [l for l in log.splitlines() if BEHIND in l]
-        bare = bare_step_cpu(bench, mjcf, 2000, cpu=cpu) * 1000 * a.buses  # CPU s per simulated second, all buses
+        # CPU s per simulated second, all buses: N worlds in turn, and one world N times
+        bare = bare_step_cpu(bench, mjcf, 2000, cpu=cpu, worlds=a.buses) * 1000 * a.buses
+        bare_one = bare_step_cpu(bench, mjcf, 2000, cpu=cpu) * 1000 * a.buses
         print("scale: %d buses x %d servos%s: exec -> READY %.0f ms; over %.0f s: daemon CPU %.1f %% of a core, "
-              "%d bare mj_steps %.1f %% (daemon / bare %.2f); 'behind real time' warnings %d; the daemon's threads "
-              "slept %.0f times a second" %
+              "bare mj_steps of %d worlds %.1f %% (daemon / bare %.2f; against one world stepped %d times %.1f %%: "
+              "%.2f); 'behind real time' warnings %d; the daemon's threads slept %.0f times a second" %
               (a.buses, a.servos, "" if cpu is None else " on CPU %d" % cpu, ready_ms, a.seconds, daemon * 100,
-               a.buses, bare * 100, daemon / bare, len(behind), sleeps))
+               a.buses, bare * 100, daemon / bare, a.buses, bare_one * 100, daemon / bare_one, len(behind), sleeps))
         for b in buses:
             rt = b.get("real_time", {})
             print("scale:   %s: physics ticks %d, late %d, re-syncs %d, max lag %d us" % (

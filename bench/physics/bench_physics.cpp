@@ -10,7 +10,11 @@
 // the plant's edits (motor armature, friction, damping of every servo joint), so
 // this is the daemon's physics with nothing of lss-emu around it.
 //   lss_bench_physics [--rounds N] [--sizes 1,18,251]
-//   lss_bench_physics --bare-mjcf FILE [--steps N] [--paced [--batch N]]
+// With --worlds N it loads N separate copies of the file (each its own mjModel
+// and mjData, as N buses of a daemon are N worlds) and steps them in turn; the
+// figure is still per step of one world.
+//   lss_bench_physics [--rounds N] [--sizes 1,18,251]
+//   lss_bench_physics --bare-mjcf FILE [--steps N] [--worlds N] [--paced [--batch N]]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -139,22 +143,26 @@ void run(int n, int rounds) {
 // Bare mj_step of a written bus model, the servos at rest (as an idle daemon's).
 // paced: one step per millisecond of wall time, sleeping between (as the daemon's physics thread,
 // whose caches go cold between steps); else back to back (caches hot).
-int run_bare_file(const std::string& path, int steps, bool paced, int batch) {
+int run_bare_file(const std::string& path, int steps, int worlds, bool paced, int batch) {
   // Nothing is added: a file --write-mjcf wrote already holds the plant's edits.
-  const lss::physics::ModelPtr model = lss::physics::load_mjcf_file(path);
-  mjModel* m = model.get();
-  mjData* d = mj_makeData(m);
-  mj_forward(m, d);
-  for (int k = 0; k < 400; ++k) mj_step(m, d);
+  std::vector<lss::physics::ModelPtr> models;
+  std::vector<mjData*> data;
+  for (int w = 0; w < worlds; ++w) {
+    models.push_back(lss::physics::load_mjcf_file(path));
+    data.push_back(mj_makeData(models.back().get()));
+    mj_forward(models.back().get(), data.back());
+    for (int k = 0; k < 400; ++k) mj_step(models.back().get(), data.back());
+  }
   const double c0 = cpu_now_us();
   auto next = Clock::now();
   for (int k = 0; k < steps; ++k) {
-    mj_step(m, d);
+    for (int w = 0; w < worlds; ++w) mj_step(models[static_cast<std::size_t>(w)].get(), data[static_cast<std::size_t>(w)]);
     if (paced && (k + 1) % batch == 0) std::this_thread::sleep_until(next += std::chrono::milliseconds(batch));
   }
-  const double us = (cpu_now_us() - c0) / steps;
-  mj_deleteData(d);
-  std::printf("bare mj_step %.3f us per step (%d joints, %d steps%s, thread CPU)\n", us, m->njnt, steps,
+  const double us = (cpu_now_us() - c0) / steps / worlds;
+  for (mjData* d : data) mj_deleteData(d);
+  std::printf("bare mj_step %.3f us per step (%d joints, %d steps%s%s, thread CPU)\n", us, models[0]->njnt, steps,
+              worlds == 1 ? "" : (" of each of " + std::to_string(worlds) + " worlds in turn").c_str(),
               !paced ? "" : batch == 1 ? ", one per ms" : ", a batch of them every few ms");
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }
@@ -168,6 +176,7 @@ int main(int argc, char** argv) {
   int steps = 2000;
   bool paced = false;
   int batch = 1;
+  int worlds = 1;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rounds") == 0 && i + 1 < argc) {
       rounds = std::max(1, std::atoi(argv[++i]));
@@ -188,14 +197,17 @@ int main(int argc, char** argv) {
       batch = std::max(1, std::atoi(argv[++i]));
     } else if (std::strcmp(argv[i], "--steps") == 0 && i + 1 < argc) {
       steps = std::max(1, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--worlds") == 0 && i + 1 < argc) {
+      worlds = std::clamp(std::atoi(argv[++i]), 1, 64);
     } else {
-      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--steps N] [--paced [--batch N]]\n",
+      std::fprintf(stderr, "usage: %s [--rounds N] [--sizes 1,18,251] | --bare-mjcf FILE [--steps N] [--worlds N] "
+                           "[--paced [--batch N]]\n",
                    argv[0]);
       return 2;
     }
   }
   lss::physics::install_mujoco_warning_handler();
-  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, steps, paced, batch);
+  if (!bare_mjcf.empty()) return run_bare_file(bare_mjcf, steps, worlds, paced, batch);
   for (const int n : sizes) run(n, rounds);
   return lss::physics::mujoco_warning_count() == 0 ? 0 : 1;
 }
