@@ -72,9 +72,9 @@ set_tests_properties(e2e_dashboard PROPERTIES LABELS "e2e;browser" RESOURCE_LOCK
 # A fresh clone has no Testing/Temporary/CTestCostData.txt, so `ctest -j` would start the tests in
 # the order they are declared and end on a long one alone. COST (about the seconds each takes on
 # the 2-core CI machine) starts the longest first; after a run, ctest's own measurements take over.
-foreach(entry "example_hexapod:45" "e2e_crash_safety:43" "e2e_dashboard:21" "e2e_test_faults_physical:17"
+foreach(entry "example_hexapod:45" "e2e_dashboard:21" "e2e_test_faults_physical:17"
         "e2e_flood_rfc2217:12" "e2e_flood_pty:12" "e2e_flood_tcp:12" "e2e_test_control_events:12"
-        "e2e_broadcast_slots:11" "python_install:11" "e2e_test_faults_wire:9")
+        "e2e_broadcast_slots:11" "python_install:11" "e2e_test_faults_wire:9" "e2e_crash_safety:8")
   string(REPLACE ":" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 seconds)

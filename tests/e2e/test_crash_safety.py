@@ -81,7 +81,12 @@ class CrashSafety(unittest.TestCase):
                     durable[sid] = value
                 # A burst of writes, each acknowledged by a query; SIGKILL at a random moment.
                 kill_at = time.monotonic() + rng.uniform(0.0, 0.06)
-                killer = threading.Timer(max(0.0, kill_at - time.monotonic()), lambda: d.proc.send_signal(signal.SIGKILL))
+                killed = threading.Event()
+
+                def kill(d=d, killed=killed):
+                    d.proc.send_signal(signal.SIGKILL)
+                    killed.set()
+                killer = threading.Timer(max(0.0, kill_at - time.monotonic()), kill)
                 killer.start()
                 try:
                     while True:
@@ -95,7 +100,9 @@ class CrashSafety(unittest.TestCase):
                             break
                         history[sid][-1] = (value, time.monotonic())
                         if rng.random() < 0.1:
-                            time.sleep(HAD_TIME_S + 0.02)  # let some writes become durable before the kill
+                            # Let some writes become durable before the kill; once it came, the
+                            # cycle is over (nothing is waited for after it).
+                            killed.wait(HAD_TIME_S + 0.02)
                 except OSError:
                     pass
                 killer.join()
