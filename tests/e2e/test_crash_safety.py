@@ -10,7 +10,11 @@ complete.
 thread (emulator/daemon/write_behind_store.*) starts on a save at once, with
 no deliberate delay; a write is a temporary file, fsync, rename over the old
 file, fsync of the directory (emulator/servo/eeprom_store.cpp): milliseconds.
-HAD_TIME_S leaves a loaded machine a wide margin."""
+HAD_TIME_S leaves a loaded machine a wide margin. Most kills come within
+60 ms of the burst's start, before any write can have had that time; every
+LATE_EVERY-th cycle's kill comes later than HAD_TIME_S, so the writes
+acknowledged early in its burst must survive it (the test counts them, and
+fails if no cycle had one)."""
 
 import glob
 import json
@@ -27,6 +31,7 @@ from lss_harness import Daemon, query
 
 CYCLES = int(os.environ.get("LSS_CRASH_CYCLES", "150"))
 HAD_TIME_S = 0.25
+LATE_EVERY = 6  # one cycle in this many is killed HAD_TIME_S + 50..150 ms into its burst
 SERVOS = (0, 1, 2)
 ARGS = ("--timing", "fast", "--physics", "kinematic", "--servos", "0-2", "--log-level", "warn")
 
@@ -61,6 +66,7 @@ class CrashSafety(unittest.TestCase):
             written = {s: {0} for s in SERVOS}
             history = {s: [] for s in SERVOS}
             durable = {s: 0 for s in SERVOS}  # last value acked HAD_TIME_S before a kill (factory 0)
+            durable_checks = 0  # values acked in a burst that had time before its kill, checked after it
             for cycle in range(CYCLES):
                 d = Daemon(*ARGS, boot_delay=0, pty=False, state_dir=state, workdir=os.path.join(work, "run"))
                 d.start()  # raises when a restart does not start
@@ -80,7 +86,9 @@ class CrashSafety(unittest.TestCase):
                     history[sid] = [(value, 0.0)]
                     durable[sid] = value
                 # A burst of writes, each acknowledged by a query; SIGKILL at a random moment.
-                kill_at = time.monotonic() + rng.uniform(0.0, 0.06)
+                late = cycle % LATE_EVERY == LATE_EVERY - 1
+                kill_at = time.monotonic() + (rng.uniform(HAD_TIME_S + 0.05, HAD_TIME_S + 0.15) if late
+                                              else rng.uniform(0.0, 0.06))
                 killed = threading.Event()
 
                 def kill(d=d, killed=killed):
@@ -112,12 +120,15 @@ class CrashSafety(unittest.TestCase):
                 d.kill()
                 d._stderr.close()
                 for sid in SERVOS:
-                    for value, acked in history[sid]:
+                    for k, (value, acked) in enumerate(history[sid]):
                         if acked is not None and acked + HAD_TIME_S <= killed_at:
                             durable[sid] = value
+                            durable_checks += k > 0  # written in this burst (entry 0 is what the restart read)
                 self.check_files(state, set().union(*written.values()), cycle)
             elapsed = time.monotonic() - t_start
-            print("crash safety: %d SIGKILL cycles in %.1f s" % (CYCLES, elapsed))
+            print("crash safety: %d SIGKILL cycles in %.1f s; %d acknowledged writes had time before their kill "
+                  "and were checked after it" % (CYCLES, elapsed, durable_checks))
+            self.assertGreater(durable_checks, 0, "no write had time before a kill: the durability check never ran")
 
     @staticmethod
     def index_of(history, value):
