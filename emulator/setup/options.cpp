@@ -78,9 +78,17 @@ std::string as_address(const Input& in) {
 
 // A path as the daemon uses it: a relative path written in a config file is
 // relative to that file's directory (where its author sees the file it names),
-// one on the command line to the working directory. Empty and "-" (stderr) stay.
+// one on the command line to the working directory (the shell has expanded its
+// ~ already). In a file, "~" and "~/..." are the home directory ($HOME), as a
+// shell would expand them ("~user" is not). Empty and "-" (stderr) stay.
 std::string in_file_dir(const Input& in, std::string v) {
   if (!in.from_file() || v.empty() || v == "-") return v;
+  if (v == "~" || v.starts_with("~/")) {
+    const char* home = std::getenv("HOME");
+    if (home == nullptr || *home == '\0') in.fail("~ is the home directory, but HOME is not set");
+    const std::filesystem::path h(home);
+    return (v == "~" ? h : h / v.substr(2)).lexically_normal().string();
+  }
   const std::filesystem::path p(v);
   const std::filesystem::path dir = std::filesystem::path(in.file).parent_path();
   if (p.is_absolute() || dir.empty()) return v;

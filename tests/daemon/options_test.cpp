@@ -376,6 +376,26 @@ TEST(ConfigPaths, RelativePathsInAFileAreRelativeToItsDirectory) {
   EXPECT_EQ(here.buses[0].mjcf, "robot.xml");
 }
 
+TEST(ConfigPaths, ATildeInAFileIsTheHomeDirectory) {
+  const char* old = std::getenv("HOME");
+  const std::string saved = old ? old : "";
+  ::setenv("HOME", "/home/ada", 1);
+  Options o;
+  load_config_text("state_dir = \"~/lss/state\"\ntrace = \"~\"\nrecord = \"~ada/r.rec\"\nsniff = \"a~/s.jsonl\"\n",
+                   "cfg/c.toml", o);
+  EXPECT_EQ(o.state_dir, "/home/ada/lss/state") << "~/ is $HOME/, as a shell would expand it";
+  EXPECT_EQ(o.buses[0].trace, "/home/ada");
+  EXPECT_EQ(o.record, "cfg/~ada/r.rec") << "only ~ and ~/ are expanded";
+  EXPECT_EQ(o.buses[0].sniff, "cfg/a~/s.jsonl");
+  ::unsetenv("HOME");
+  EXPECT_EQ(error_of([] {
+              Options none;
+              load_config_text("state_dir = \"~/lss\"\n", "c.toml", none);
+            }),
+            "c.toml: state_dir = \"~/lss\": ~ is the home directory, but HOME is not set");
+  if (old) ::setenv("HOME", saved.c_str(), 1);
+}
+
 TEST(ConfigPaths, TheCommandLinesPathsStayRelativeToTheWorkingDirectory) {
   const auto dir = std::filesystem::temp_directory_path() / ("lss-options-paths-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir / "models");
