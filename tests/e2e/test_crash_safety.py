@@ -67,64 +67,70 @@ class CrashSafety(unittest.TestCase):
             history = {s: [] for s in SERVOS}
             durable = {s: 0 for s in SERVOS}  # last value acked HAD_TIME_S before a kill (factory 0)
             durable_checks = 0  # values acked in a burst that had time before its kill, checked after it
-            for cycle in range(CYCLES):
-                d = Daemon(*ARGS, boot_delay=0, pty=False, state_dir=state, workdir=os.path.join(work, "run"))
-                d.start()  # raises when a restart does not start
-                if cycle:
-                    self.assertFalse([p for p in files_of(state) if p.endswith(".tmp")],
-                                     "cycle %d: a temporary file survived the restart" % cycle)
-                s = d.connect_tcp(timeout=1.0)
-                # What survived the last kill: the durable value or one written after it.
-                for sid in SERVOS:
-                    got = query(s, "#%dQO" % sid, timeout=1.0)
-                    self.assertIsNotNone(got, "cycle %d: servo %d silent after restart" % (cycle, sid))
-                    value = int(got[len("*%dQO" % sid):])
-                    later = [v for v, _ in history[sid][self.index_of(history[sid], durable[sid]):]]
-                    self.assertIn(value, [durable[sid]] + later,
-                                  "cycle %d: servo %d has origin %d; %d was acknowledged and had time"
-                                  % (cycle, sid, value, durable[sid]))
-                    history[sid] = [(value, 0.0)]
-                    durable[sid] = value
-                # A burst of writes, each acknowledged by a query; SIGKILL at a random moment.
-                late = cycle % LATE_EVERY == LATE_EVERY - 1
-                kill_at = time.monotonic() + (rng.uniform(HAD_TIME_S + 0.05, HAD_TIME_S + 0.15) if late
-                                              else rng.uniform(0.0, 0.06))
-                killed = threading.Event()
+            running = []  # the cycle's daemon: killed if a check fails before the cycle kills it
+            try:
+                for cycle in range(CYCLES):
+                    d = Daemon(*ARGS, boot_delay=0, pty=False, state_dir=state, workdir=os.path.join(work, "run"))
+                    running[:] = [d]
+                    d.start()  # raises when a restart does not start
+                    if cycle:
+                        self.assertFalse([p for p in files_of(state) if p.endswith(".tmp")],
+                                         "cycle %d: a temporary file survived the restart" % cycle)
+                    s = d.connect_tcp(timeout=1.0)
+                    # What survived the last kill: the durable value or one written after it.
+                    for sid in SERVOS:
+                        got = query(s, "#%dQO" % sid, timeout=1.0)
+                        self.assertIsNotNone(got, "cycle %d: servo %d silent after restart" % (cycle, sid))
+                        value = int(got[len("*%dQO" % sid):])
+                        later = [v for v, _ in history[sid][self.index_of(history[sid], durable[sid]):]]
+                        self.assertIn(value, [durable[sid]] + later,
+                                      "cycle %d: servo %d has origin %d; %d was acknowledged and had time"
+                                      % (cycle, sid, value, durable[sid]))
+                        history[sid] = [(value, 0.0)]
+                        durable[sid] = value
+                    # A burst of writes, each acknowledged by a query; SIGKILL at a random moment.
+                    late = cycle % LATE_EVERY == LATE_EVERY - 1
+                    kill_at = time.monotonic() + (rng.uniform(HAD_TIME_S + 0.05, HAD_TIME_S + 0.15) if late
+                                                  else rng.uniform(0.0, 0.06))
+                    killed = threading.Event()
 
-                def kill(d=d, killed=killed):
-                    d.proc.send_signal(signal.SIGKILL)
-                    killed.set()
-                killer = threading.Timer(max(0.0, kill_at - time.monotonic()), kill)
-                killer.start()
-                try:
-                    while True:
-                        sid = rng.choice(SERVOS)
-                        value = rng.randrange(-1800, 1800)
-                        written[sid].add(value)
-                        history[sid].append((value, None))
-                        s.sendall(b"#%dCO%d\r" % (sid, value))
-                        got = query(s, "#%dQO" % sid, timeout=0.5)
-                        if got != "*%dQO%d" % (sid, value):
-                            break
-                        history[sid][-1] = (value, time.monotonic())
-                        if rng.random() < 0.1:
-                            # Let some writes become durable before the kill; once it came, the
-                            # cycle is over (nothing is waited for after it).
-                            killed.wait(HAD_TIME_S + 0.02)
-                except OSError:
-                    pass
-                killer.join()
-                d.proc.wait(5)
-                killed_at = kill_at
-                s.close()
-                d.kill()
-                d._stderr.close()
-                for sid in SERVOS:
-                    for k, (value, acked) in enumerate(history[sid]):
-                        if acked is not None and acked + HAD_TIME_S <= killed_at:
-                            durable[sid] = value
-                            durable_checks += k > 0  # written in this burst (entry 0 is what the restart read)
-                self.check_files(state, set().union(*written.values()), cycle)
+                    def kill(d=d, killed=killed):
+                        d.proc.send_signal(signal.SIGKILL)
+                        killed.set()
+                    killer = threading.Timer(max(0.0, kill_at - time.monotonic()), kill)
+                    killer.start()
+                    try:
+                        while True:
+                            sid = rng.choice(SERVOS)
+                            value = rng.randrange(-1800, 1800)
+                            written[sid].add(value)
+                            history[sid].append((value, None))
+                            s.sendall(b"#%dCO%d\r" % (sid, value))
+                            got = query(s, "#%dQO" % sid, timeout=0.5)
+                            if got != "*%dQO%d" % (sid, value):
+                                break
+                            history[sid][-1] = (value, time.monotonic())
+                            if rng.random() < 0.1:
+                                # Let some writes become durable before the kill; once it came, the
+                                # cycle is over (nothing is waited for after it).
+                                killed.wait(HAD_TIME_S + 0.02)
+                    except OSError:
+                        pass
+                    killer.join()
+                    d.proc.wait(5)
+                    killed_at = kill_at
+                    s.close()
+                    d.kill()
+                    d._stderr.close()
+                    for sid in SERVOS:
+                        for k, (value, acked) in enumerate(history[sid]):
+                            if acked is not None and acked + HAD_TIME_S <= killed_at:
+                                durable[sid] = value
+                                durable_checks += k > 0  # written in this burst (entry 0 is what the restart read)
+                    self.check_files(state, set().union(*written.values()), cycle)
+            finally:
+                for d in running:
+                    d.kill()
             elapsed = time.monotonic() - t_start
             print("crash safety: %d SIGKILL cycles in %.1f s; %d acknowledged writes had time before their kill "
                   "and were checked after it" % (CYCLES, elapsed, durable_checks))
