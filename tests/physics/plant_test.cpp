@@ -329,20 +329,24 @@ TEST(PlantBus, EachServoOfAMixedBusHasItsOwnModelsMotorAndThermalConstants) {
   std::vector<std::unique_ptr<MujocoPlant>> alone;
   for (const std::string& name : names) alone.push_back(std::make_unique<MujocoPlant>(single_servo(name, {.gravity = false})));
   const double duty = 0.8;
+  // The same duty into every slot of the bus and into each servo alone, `steps` periods.
+  const auto drive = [&](int steps) {
+    for (int k = 0; k < steps; ++k) {
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        bus.command(i, DriveCommand{.bridge_enabled = true, .duty = duty});
+        alone[i]->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
+        alone[i]->step();
+      }
+      bus.step();
+    }
+  };
   for (std::size_t i = 0; i < names.size(); ++i) {
     bus.set_blocked(i, true);
     alone[i]->set_blocked(0, true);
     bus.set_extra_heat_w(i, 0.5 * static_cast<double>(i));
     alone[i]->set_extra_heat_w(0, 0.5 * static_cast<double>(i));
   }
-  for (int k = 0; k < 2000; ++k) {
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      bus.command(i, DriveCommand{.bridge_enabled = true, .duty = duty});
-      alone[i]->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
-      alone[i]->step();
-    }
-    bus.step();
-  }
+  drive(2000);
   for (std::size_t i = 0; i < names.size(); ++i) {
     const JointReading& a = alone[i]->reading(0);
     const JointReading& b = bus.reading(i);
@@ -362,14 +366,7 @@ TEST(PlantBus, EachServoOfAMixedBusHasItsOwnModelsMotorAndThermalConstants) {
     bus.set_blocked(i, false);
     alone[i]->set_blocked(0, false);
   }
-  for (int k = 0; k < 500; ++k) {
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      bus.command(i, DriveCommand{.bridge_enabled = true, .duty = duty});
-      alone[i]->command(0, DriveCommand{.bridge_enabled = true, .duty = duty});
-      alone[i]->step();
-    }
-    bus.step();
-  }
+  drive(500);
   for (std::size_t i = 0; i < names.size(); ++i) {
     const double v = alone[i]->reading(0).velocity_rad_s;
     EXPECT_NEAR(bus.reading(i).velocity_rad_s, v, 1e-3 * v) << names[i] << " in slot " << i;
