@@ -147,7 +147,7 @@ std::vector<int> bind_joints(const mjModel& m, const std::vector<PlantJoint>& jo
 
 /// The constants of one servo model, cached for step() (no division there).
 struct MujocoPlant::ModelConstants {
-  double r25_ohm = 0.0, tempco_per_k = 0.0;   ///< R(T), as ServoModel::resistance_ohm
+  double r25_ohm = 0.0, tempco_per_k = 0.0;   ///< R(T): winding_resistance_ohm
   double min_resistance_ohm = 0.0;
   double ke = 0.0;
   double eta_ke = 0.0;
@@ -305,8 +305,8 @@ void MujocoPlant::step() {
     const double duty = std::isfinite(c.duty) ? c.duty : 0.0;
     out.duty_applied = s.driving ? std::clamp(duty, -k.duty_limit, k.duty_limit) : 0.0;
     out.bus_voltage_v = s.powered ? v_bus : 0.0;
-    // R(T) as ServoModel::resistance_ohm, floored.
-    s.resistance_ohm = std::max(k.r25_ohm * (1.0 + k.tempco_per_k * (out.winding_temp_c - 25.0)), k.min_resistance_ohm);
+    s.resistance_ohm =
+        std::max(winding_resistance_ohm(k.r25_ohm, k.tempco_per_k, out.winding_temp_c), k.min_resistance_ohm);
     s.conductance_s = 1.0 / s.resistance_ohm;
     double damping = s.passive_damping;
     double drive_torque = 0.0;

@@ -17,6 +17,12 @@ class PhysicsConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Winding resistance at a temperature: R(T) = R25 · (1 + tempco · (T − 25)).
+/// (Also the plant's step, from its per-model copy of the two constants.)
+inline double winding_resistance_ohm(double r25_ohm, double tempco_per_k, double winding_temp_c) {
+  return r25_ohm * (1.0 + tempco_per_k * (winding_temp_c - 25.0));
+}
+
 /// One servo model's parameters, at the output shaft. Names carry units.
 struct ServoModel {
   std::string name;                     ///< "LSS-ST1", "LSS-HS1", "LSS-HT1"
@@ -49,7 +55,7 @@ struct ServoModel {
   double kt_nm_a() const { return efficiency * ke_v_s_rad; }
   /// Winding resistance at a temperature.
   double resistance_ohm(double winding_temp_c) const {
-    return r25_ohm * (1.0 + resistance_tempco_per_k * (winding_temp_c - 25.0));
+    return winding_resistance_ohm(r25_ohm, resistance_tempco_per_k, winding_temp_c);
   }
 };
 
