@@ -23,7 +23,6 @@
 
 #include "emulator/bus/bus.hpp"
 #include "emulator/servo/servo.hpp"
-#include "protocol/frame.hpp"
 #include "protocol/parser.hpp"
 
 namespace lss::bus::detail {
@@ -170,14 +169,12 @@ struct Bus::Impl {
   /// are: servo_changed(i) refreshes slot i, servos_changed() all of them
   /// (before the next frame). The alias is the bus's own (set_alias).
   struct Listener {
-    std::uint32_t baud = 0;  ///< Servo::session_baud()
-    std::int16_t alias = -1;  ///< the duplicate_id fault's extra ID, or -1
-    std::uint8_t id = 0;      ///< Servo::session_id()
+    std::uint32_t baud = 0;                ///< Servo::session_baud()
+    std::optional<std::uint8_t> alias;     ///< the duplicate_id fault's extra ID
+    std::uint8_t id = 0;                   ///< Servo::session_id()
     bool powered = false;
     /// As Servo::addressed_by.
-    bool addressed_by(std::uint8_t frame_id) const {
-      return frame_id == id || frame_id == protocol::kBroadcastId || alias == frame_id;
-    }
+    bool addressed_by(std::uint8_t frame_id) const { return servo::frame_addresses(frame_id, id, alias); }
   };
   std::vector<Listener> listeners;
   bool listeners_dirty = true;

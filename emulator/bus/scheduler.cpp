@@ -38,7 +38,7 @@ void Bus::Impl::refresh_listener(std::size_t i) {
 
 void Bus::Impl::set_alias(std::size_t i, std::optional<std::uint8_t> alias) {
   slots[i].servo->set_alias_id(alias);
-  listeners[i].alias = alias ? std::int16_t{*alias} : std::int16_t{-1};
+  listeners[i].alias = alias;
 }
 
 void Bus::Impl::servo_changed(std::size_t i) {

@@ -143,8 +143,7 @@ void Servo::power_off(TimeUs now_us) {
 PowerState Servo::power_state() const { return impl_->state; }
 
 bool Servo::addressed_by(std::uint8_t frame_id) const {
-  const Impl& m = *impl_;
-  return frame_id == m.session_id() || frame_id == protocol::kBroadcastId || (m.alias && *m.alias == frame_id);
+  return frame_addresses(frame_id, impl_->session_id(), impl_->alias);
 }
 
 void Servo::on_frame(const protocol::Frame& frame, TimeUs now_us, const ReplyFn& reply) {

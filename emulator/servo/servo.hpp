@@ -99,6 +99,13 @@ struct BroadcastSlots {
 /// virtual time its first byte may start on the wire.
 using ReplyFn = std::function<void(const protocol::Reply& reply, TimeUs ready_us)>;
 
+/// Whether a frame for `frame_id` addresses a servo whose session ID is
+/// `session_id`: that ID, broadcast 254, or the extra ID the duplicate_id fault
+/// gave it (`alias`).
+inline bool frame_addresses(std::uint8_t frame_id, std::uint8_t session_id, std::optional<std::uint8_t> alias) {
+  return frame_id == session_id || frame_id == protocol::kBroadcastId || (alias && *alias == frame_id);
+}
+
 class Servo {
  public:
   Servo(ServoIdentity identity, ServoTiming timing, EepromStore& store);
@@ -109,8 +116,8 @@ class Servo {
   void power_off(TimeUs now_us);
   PowerState power_state() const;
 
-  /// True when a frame for `frame_id` addresses this servo (its session ID,
-  /// broadcast 254, and an alias set by the duplicate_id fault).
+  /// True when a frame for `frame_id` addresses this servo (frame_addresses
+  /// with its session ID and duplicate_id alias).
   bool addressed_by(std::uint8_t frame_id) const;
   /// A complete frame heard at now_us (the bus has already decided this servo
   /// hears the host's baud). The servo ignores it unless listening and addressed.
