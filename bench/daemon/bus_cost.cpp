@@ -12,11 +12,11 @@
 //
 // Idle (default): the booted bus left alone (steps inline, as the daemon's
 // quiet bus): every servo limp. --hold: the same after "#254D0" and a second
-// of settling, so every servo holds its position (the control law runs). --host: a host at the bus's baud (921600 unless lss-emu options
-// are given) sends #<id>QD to every configured ID in turn, each as soon as
-// the previous reply's last byte is out (the cost_vs.py --host loop, in
-// virtual time); the plant steps on its worker, as the
-// daemon's does while a host talks, and the ratio counts this thread's CPU
+// of settling, so every servo holds its position (the control law runs).
+// --host: a host at the bus's baud (921600 unless lss-emu options are given)
+// sends #<id>QD to every configured ID in turn, each as soon as the previous
+// reply's last byte is out (the cost_vs.py --host loop, in virtual time); the
+// plant steps on its worker, as the daemon's does while a host talks, and the ratio counts this thread's CPU
 // plus the worker's step (the process's CPU); with --inline the steps stay on
 // this thread (the protocol's cost without the hand-off).
 #include <time.h>

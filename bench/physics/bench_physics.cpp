@@ -9,7 +9,6 @@
 // time of a bare mj_step of that file, loaded as it is: the file already holds
 // the plant's edits (motor armature, friction, damping of every servo joint), so
 // this is the daemon's physics with nothing of lss-emu around it.
-//   lss_bench_physics [--rounds N] [--sizes 1,18,251]
 // With --worlds N it loads N separate copies of the file (each its own mjModel
 // and mjData, as N buses of a daemon are N worlds) and steps them in turn; the
 // figure is still per step of one world.
