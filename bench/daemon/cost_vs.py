@@ -109,7 +109,6 @@ def main():
                 if echo:
                     c, t = host_window(echo, echo_port, a.seconds)
                     echo_cpu.append(c)
-                    echo_per_trip = c / t
                     echo_trips.append(t)
                     print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
             elif on is None:  # side by side over the same seconds
@@ -135,7 +134,7 @@ def main():
             if echo:
                 echo_ratio.append(echo_cpu[-1] / bare)
                 for k in cpu:
-                    at_rate[k].append(cpu[k] / (bare + echo_per_trip * trips[k][-1]))
+                    at_rate[k].append(cpu[k] / (bare + echo_cpu[-1] / echo_trips[-1] * trips[k][-1]))
             print("window %d%s: bare mj_step %.1f %% of a core; before %.1f %% (%.2f x bare), after %.1f %% "
                   "(%.2f x bare)%s" % (w + 1, "" if on is None else " (CPU %d)" % on, bare * 100,
                                        cpu["before"] * 100, ratio["before"][-1],
