@@ -195,6 +195,15 @@ def wait_answering(port, servo_id=0, timeout=5.0):
     raise AssertionError("servo %d never answered within %.1f s" % (servo_id, timeout))
 
 
+def room_config(directory, ambient_dc):
+    """Writes a config file setting the room's temperature (tenths of °C) into `directory` and
+    returns its path: with `--config PATH` the servos start at that ambient, not 25 °C."""
+    path = os.path.join(directory, "room.toml")
+    with open(path, "w") as f:
+        f.write("ambient_dc = %d\n" % ambient_dc)
+    return path
+
+
 def run_cli(*args, timeout=10.0, env=None):
     """Runs lss-emu to completion (option errors, --help, ctl) with `env` added to the
     environment; returns (status, stdout, stderr)."""

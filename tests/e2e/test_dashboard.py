@@ -27,7 +27,7 @@ from selenium.common.exceptions import WebDriverException
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 
-from lss_harness import ControlDaemon, Daemon, wait_until
+from lss_harness import ControlDaemon, Daemon, room_config, wait_until
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ARM = os.path.join(HERE, "..", "..", "models", "arm-4dof.xml")
@@ -67,10 +67,7 @@ class Dashboard(unittest.TestCase):
         cls.work = tempfile.mkdtemp(prefix="lss-dash-")
         extra = ["--mjcf", ARM]
         if not os.environ.get("LSS_DASHBOARD_SCREENSHOTS"):
-            room = os.path.join(cls.work, "hot-room.toml")
-            with open(room, "w") as f:
-                f.write("ambient_dc = %d\n" % HOT_ROOM_DC)
-            extra += ["--config", room]
+            extra += ["--config", room_config(cls.work, HOT_ROOM_DC)]
         cls.d = ControlDaemon(servos="1-4", boot_delay=BOOT_S, extra=extra)
         cls.api = cls.d.get
         try:

@@ -5,13 +5,12 @@ safe mode 3; brownout (supply low) → QV low and safe mode 2; power cycle →
 silence for the boot delay, then answers with the session lost; external
 torque → a limp joint moves. Removing the cause (and a RESET for a latched
 safe mode) restores normal behaviour."""
-import os
 import shutil
 import tempfile
 import time
 import unittest
 
-from lss_harness import ControlDaemon as Daemon, wait_until
+from lss_harness import ControlDaemon as Daemon, room_config, wait_until
 
 BOOT_S = 1.0
 # The heat case's room: the servos start at the ambient (their case at 70 °C), so 100 W into
@@ -110,10 +109,7 @@ class PhysicalFaults(unittest.TestCase):
 class Heat(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="lss-e2e-heat-")
-        config = os.path.join(self.tmp, "hot-room.toml")
-        with open(config, "w") as f:
-            f.write("ambient_dc = %d\n" % HOT_ROOM_DC)
-        self.d = Daemon(servos="1-2", boot_delay=BOOT_S, extra=["--config", config])
+        self.d = Daemon(servos="1-2", boot_delay=BOOT_S, extra=["--config", room_config(self.tmp, HOT_ROOM_DC)])
 
     def tearDown(self):
         self.d.close()
