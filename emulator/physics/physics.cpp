@@ -147,6 +147,7 @@ std::vector<int> bind_joints(const mjModel& m, const std::vector<PlantJoint>& jo
 
 /// The constants of one servo model, cached for step() (no division there).
 struct MujocoPlant::ModelConstants {
+  const ServoModel* model = nullptr;           ///< the model these are of
   double r25_ohm = 0.0, tempco_per_k = 0.0;   ///< R(T): winding_resistance_ohm
   double min_resistance_ohm = 0.0;
   double ke = 0.0;
@@ -213,15 +214,15 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
   static_assert(sizeof(Slot) == 64 && sizeof(Sensors) == 64);
   const std::size_t n = config.joints.size();
   // One row of constants per distinct model (rows are never added after this, so pointers stay valid).
-  std::vector<const ServoModel*> distinct;
   std::vector<std::size_t> row(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto known = std::find(distinct.begin(), distinct.end(), models[i]);
-    row[i] = static_cast<std::size_t>(known - distinct.begin());
-    if (known != distinct.end()) continue;
-    distinct.push_back(models[i]);
+    const auto known = std::find_if(constants_.begin(), constants_.end(),
+                                    [&](const ModelConstants& k) { return k.model == models[i]; });
+    row[i] = static_cast<std::size_t>(known - constants_.begin());
+    if (known != constants_.end()) continue;
     const ServoModel& model = *models[i];
     ModelConstants& k = constants_.emplace_back();
+    k.model = &model;
     k.r25_ohm = model.r25_ohm;
     k.tempco_per_k = model.resistance_tempco_per_k;
     k.min_resistance_ohm = kMinResistanceFraction * model.r25_ohm;
@@ -235,7 +236,6 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
     k.dt_per_c_w = m_->opt.timestep / model.c_w_j_k;
     k.dt_per_c_c = m_->opt.timestep / model.c_c_j_k;
   }
-  models_ = models;
   slots_.resize(n);
   commands_.resize(n);
   readings_.resize(n);
@@ -243,8 +243,8 @@ MujocoPlant::MujocoPlant(const PlantConfig& config, const ServoModelTable& table
   joints_ = bound;
   for (std::size_t i = 0; i < n; ++i) {
     Slot& s = slots_[i];
-    const ServoModel& model = *models_[i];
     s.k = &constants_[row[i]];
+    const ServoModel& model = *s.k->model;
     s.dof = m_->jnt_dofadr[bound[i]];
     s.qpos_adr = m_->jnt_qposadr[bound[i]];
     // The servo's edits go onto the joint's own values, unless the model says it holds them already.
@@ -377,7 +377,7 @@ void MujocoPlant::set_extra_heat_w(std::size_t joint, double watts) {
   slots_.at(joint).extra_heat_w = std::isfinite(watts) ? watts : 0.0;
 }
 
-const ServoModel& MujocoPlant::servo_model(std::size_t joint) const { return *models_.at(joint); }
+const ServoModel& MujocoPlant::servo_model(std::size_t joint) const { return *slots_.at(joint).k->model; }
 
 double MujocoPlant::motor_torque_nm(std::size_t joint) const { return motor_torque_nm_.at(joint); }
 

@@ -127,7 +127,6 @@ class MujocoPlant final : public Plant {
   std::vector<Slot> slots_;
   std::vector<Sensors> readings_;
   std::vector<double> motor_torque_nm_;
-  std::vector<const ServoModel*> models_;
   std::vector<int> joints_;  ///< MuJoCo joint of each slot
   WorldGeometry world_;
 };
