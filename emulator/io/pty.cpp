@@ -1,5 +1,7 @@
 // pty endpoint: openpty, raw termios, stable symlink, non-blocking writes, client
-// open/close seen through inotify on the slave device: replies are dropped while
+// open/close seen through inotify on the slave device (an ordered record read
+// before every decision, and a doorbell that rings on opens and closes only, so
+// a host's writes wake nothing more than the bytes do): replies are dropped while
 // nobody has it open, and what the last client left unread is discarded. When
 // the last client closes, what it wrote is handed on before its close counts
 // (a daemon running late finds the close and the next open queued together),
@@ -15,6 +17,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -68,20 +71,23 @@ PtyEndpoint::PtyEndpoint(asio::io_context& io, std::string link_path, std::uint3
       log_(std::move(log)),
       on_input_(std::move(on_input)),
       master_(io),
-      inotify_(io),
+      doorbell_(io),
       answered_cap_(io) {
   char name[256] = {};
   if (::openpty(&master_fd_, &slave_fd_, name, nullptr, nullptr) != 0) throw sys_error("openpty");
   slave_path_ = name;
   // Watch opens and closes of the slave before anyone can know its name through the link.
-  int ino = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-  if (ino >= 0) {
-    if (::inotify_add_watch(ino, slave_path_.c_str(), IN_OPEN | IN_CLOSE | IN_MODIFY) >= 0) {
-      inotify_.assign(ino);
-      clients_known_ = true;
-    } else {
-      ::close(ino);
-    }
+  // (The doorbell first: an event recorded is then always rung too.)
+  int bell = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  int events = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  if (bell >= 0 && events >= 0 && ::inotify_add_watch(bell, slave_path_.c_str(), IN_OPEN | IN_CLOSE) >= 0 &&
+      ::inotify_add_watch(events, slave_path_.c_str(), IN_OPEN | IN_CLOSE | IN_MODIFY) >= 0) {
+    doorbell_.assign(bell);
+    events_fd_ = events;
+    clients_known_ = true;
+  } else {
+    if (bell >= 0) ::close(bell);
+    if (events >= 0) ::close(events);
   }
   ::fcntl(master_fd_, F_SETFD, FD_CLOEXEC);
   ::fcntl(slave_fd_, F_SETFD, FD_CLOEXEC);
@@ -109,7 +115,7 @@ PtyEndpoint::~PtyEndpoint() { close(); }
 
 void PtyEndpoint::start() {
   read_some();
-  if (inotify_.is_open()) watch_clients();
+  if (doorbell_.is_open()) watch_clients();
 }
 
 std::uint32_t PtyEndpoint::host_baud() const {
@@ -169,9 +175,9 @@ void PtyEndpoint::read_now(bool granted) {
 }
 
 void PtyEndpoint::read_client_events() {
-  if (!inotify_.is_open()) return;
+  if (events_fd_ < 0) return;
   for (;;) {
-    ssize_t n = ::read(inotify_.native_handle(), inotify_buf_.data(), inotify_buf_.size());
+    ssize_t n = ::read(events_fd_, inotify_buf_.data(), inotify_buf_.size());
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return;
     std::size_t off = 0;
@@ -180,6 +186,10 @@ void PtyEndpoint::read_client_events() {
       pending_.push_back(ev->mask);
       off += sizeof(inotify_event) + ev->len;
     }
+    // A read returns every queued event that fits: room left for the largest
+    // one means the queue was empty (a read to see EAGAIN would be one more
+    // system call per query).
+    if (static_cast<std::size_t>(n) + sizeof(inotify_event) + NAME_MAX + 1 <= inotify_buf_.size()) return;
   }
 }
 
@@ -337,8 +347,14 @@ void PtyEndpoint::stop_awaiting() {
 }
 
 void PtyEndpoint::watch_clients() {
-  inotify_.async_wait(asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
+  doorbell_.async_wait(asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
     if (ec || closed_) return;
+    // Only that it rang counts: what happened, in order, is in events_fd_.
+    for (;;) {
+      ssize_t n = ::read(doorbell_.native_handle(), inotify_buf_.data(), inotify_buf_.size());
+      if (n > 0 || (n < 0 && errno == EINTR)) continue;
+      break;
+    }
     read_client_events();
     apply_client_events();
     if (!closed_) watch_clients();
@@ -426,8 +442,10 @@ void PtyEndpoint::close() {
   master_.cancel(ec);
   master_.close(ec);  // closes master_fd_
   master_fd_ = -1;
-  inotify_.cancel(ec);
-  inotify_.close(ec);
+  doorbell_.cancel(ec);
+  doorbell_.close(ec);
+  if (events_fd_ >= 0) ::close(events_fd_);
+  events_fd_ = -1;
   answered_cap_.cancel(ec);
   if (slave_fd_ >= 0) ::close(slave_fd_);
   slave_fd_ = -1;

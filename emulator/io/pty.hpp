@@ -87,7 +87,8 @@ class PtyEndpoint {
   /// parks until the gate resumes it.
   void read_now(bool granted = false);
   void watch_clients();
-  /// Reads the queued open/close events into pending_ (one non-blocking read when there are none).
+  /// Reads the queued open/close/modify events into pending_ (one non-blocking
+  /// read when there are none, and no second one after a read that drained the queue).
   void read_client_events();
   /// Applies pending_ in order (never from send(): a close hands bytes on).
   void apply_client_events();
@@ -112,7 +113,13 @@ class PtyEndpoint {
   int master_fd_ = -1;
   int slave_fd_ = -1;  // our own, so a client's close never turns into EIO on the master
   asio::posix::stream_descriptor master_;
-  asio::posix::stream_descriptor inotify_;
+  // Two inotify instances on the slave. events_fd_ (open, close, modify) holds
+  // the ordered record every decision reads, synchronously, before it acts;
+  // the reactor never waits on it, so a host's write (a modify) wakes nothing.
+  // doorbell_ (open, close only) is what the reactor waits on, so an open or a
+  // close with no bytes after it is still seen at once.
+  int events_fd_ = -1;
+  asio::posix::stream_descriptor doorbell_;
   std::function<AnsweredFn()> mark_fn_;
   AnsweredFn answered_;            // while muted_: the replies to the last session are out
   asio::steady_timer answered_cap_;
