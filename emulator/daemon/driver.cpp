@@ -1,8 +1,15 @@
-// Real-time driver: steady clock → virtual time, one timer per bus armed at
+// Real-time driver: steady clock → virtual time, one timerfd per bus armed at
 // next_wake_us(), bounded catch-up, re-sync when far behind.
 #include "emulator/daemon/driver.hpp"
 
+#include <sys/timerfd.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "emulator/physics/threaded_plant.hpp"
 
@@ -12,6 +19,12 @@ BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point 
                      std::shared_ptr<spdlog::logger> log, DriverLimits limits)
     : io_(io), bus_(bus), start_(start), log_(std::move(log)), limits_(limits), timer_(io),
       threaded_(dynamic_cast<physics::ThreadedPlant*>(&bus.plant())) {
+  // steady_clock is CLOCK_MONOTONIC (libstdc++ on Linux), so its time points are the timerfd's.
+  static_assert(std::chrono::steady_clock::is_steady);
+  timer_fd_ = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (timer_fd_ < 0) throw std::runtime_error(std::string("timerfd_create: ") + std::strerror(errno));
+  timer_.assign(timer_fd_);
+  await_timer();
   bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs at_us) {
     out_.insert(out_.end(), bytes.begin(), bytes.end());
     out_due_.emplace_back(at_us, bytes.size());
@@ -28,8 +41,35 @@ void BusDriver::start(Clock::time_point start) {
 
 void BusDriver::stop() {
   stopped_ = true;
-  timer_.cancel();
+  set_timer(kNever);
   flush();
+}
+
+void BusDriver::await_timer() {
+  timer_.async_wait(io::asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
+    if (ec) return;  // the driver is gone (its descriptor closed): touch nothing
+    timer_fired_ = true;  // readable until set again (set_timer): never wait on it before that
+    await_timer();
+    if (stopped_) return;
+    // Seen in the same batch as a host byte that set the timer later: not due yet.
+    if (armed_for_ == kNever || clock_now_us() < armed_for_) return;
+    armed_for_ = kNever;
+    run_due();
+  });
+}
+
+void BusDriver::set_timer(TimeUs at) {
+  itimerspec spec{};  // zero: disarmed
+  if (at != kNever) {
+    const auto since_epoch = start_.time_since_epoch() + std::chrono::microseconds(at + offset_us_);
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(since_epoch).count();
+    spec.it_value.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+    spec.it_value.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+    if (spec.it_value.tv_sec == 0 && spec.it_value.tv_nsec == 0) spec.it_value.tv_nsec = 1;  // 0 would disarm
+  }
+  armed_for_ = at;
+  timer_fired_ = false;
+  ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &spec, nullptr);  // also clears its expirations: not readable
 }
 
 TimeUs BusDriver::clock_now_us() const {
@@ -180,20 +220,9 @@ TimeUs BusDriver::next_wake_us() const {
 
 void BusDriver::arm() {
   if (stopped_ || catching_up_) return;
-  TimeUs next = next_wake_us();
-  if (next == kNever) {
-    timer_.cancel();
-    armed_for_ = kNever;
-    return;
-  }
-  if (next == armed_for_) return;  // already waiting for exactly that
-  armed_for_ = next;
-  timer_.expires_at(start_ + std::chrono::microseconds(next + offset_us_));
-  timer_.async_wait([this](const boost::system::error_code& ec) {
-    if (ec) return;  // cancelled (re-armed or stopped)
-    armed_for_ = kNever;
-    run_due();
-  });
+  const TimeUs next = next_wake_us();
+  if (next == armed_for_ && !timer_fired_) return;  // already waiting for exactly that (or for nothing)
+  set_timer(next);
 }
 
 }  // namespace lss::daemon

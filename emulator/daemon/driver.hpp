@@ -136,6 +136,10 @@ class BusDriver {
   void advance(TimeUs to, TimeUs clock);
   void flush();
   void arm();
+  /// Keeps one wait on the wake-up timer pending; when it expires, run_due runs.
+  void await_timer();
+  /// Sets the wake-up timer to virtual time `at` (kNever: disarmed).
+  void set_timer(TimeUs at);
   /// How long an event that sends no byte may wait (Real timing; see DriverLimits).
   TimeUs deferral_us() const;
   /// Notes a quiet bus (see DriverLimits::quiet_defer_us) and moves a
@@ -150,7 +154,15 @@ class BusDriver {
   TimeUs offset_us_ = 0;  // virtual = (steady − start) − offset: grows by the time given up on re-syncs
   std::shared_ptr<spdlog::logger> log_;
   DriverLimits limits_;
-  io::asio::steady_timer timer_;
+  // The wake-up: a timerfd of our own, set to absolute times and waited on
+  // (never read: setting it again clears its expirations). Asio's steady_timer
+  // set its own timerfd twice a wake-up (when a wait ends, to the next timer
+  // or far away, and again when we armed), and each set reprograms the
+  // guest's timer, a busy daemon's dearest system call (docs/benchmarks.md);
+  // this sets it once, for one epoll_ctl a wait.
+  int timer_fd_ = -1;
+  io::asio::posix::stream_descriptor timer_;
+  bool timer_fired_ = false;  // expired and not set since: the fd stays readable
   std::vector<OutputFn> outputs_;
   std::vector<std::uint8_t> out_;
   /// Per sink call not yet flushed: when its bytes finished on the wire, and how many.
