@@ -24,7 +24,6 @@ BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point 
   timer_fd_ = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
   if (timer_fd_ < 0) throw std::runtime_error(std::string("timerfd_create: ") + std::strerror(errno));
   timer_.assign(timer_fd_);
-  await_timer();
   bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs at_us) {
     out_.insert(out_.end(), bytes.begin(), bytes.end());
     out_due_.emplace_back(at_us, bytes.size());
@@ -46,14 +45,18 @@ void BusDriver::stop() {
 }
 
 void BusDriver::await_timer() {
+  waiting_ = true;
   timer_.async_wait(io::asio::posix::stream_descriptor::wait_read, [this](const boost::system::error_code& ec) {
     if (ec) return;  // the driver is gone (its descriptor closed): touch nothing
-    timer_fired_ = true;  // readable until set again (set_timer): never wait on it before that
-    await_timer();
-    if (stopped_) return;
-    // Seen in the same batch as a host byte that set the timer later: not due yet.
-    if (armed_for_ == kNever || clock_now_us() < armed_for_) return;
-    armed_for_ = kNever;
+    waiting_ = false;
+    if (stopped_ || armed_for_ == kNever) return;
+    // Seen in the same batch as a host byte that set the timer later: not due
+    // yet, and that set cleared the expiry, so waiting again cannot spin.
+    if (clock_now_us() < armed_for_) {
+      await_timer();
+      return;
+    }
+    armed_for_ = kNever;  // expired: readable until set again, so no wait until then (set_timer)
     run_due();
   });
 }
@@ -68,8 +71,8 @@ void BusDriver::set_timer(TimeUs at) {
     if (spec.it_value.tv_sec == 0 && spec.it_value.tv_nsec == 0) spec.it_value.tv_nsec = 1;  // 0 would disarm
   }
   armed_for_ = at;
-  timer_fired_ = false;
   ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &spec, nullptr);  // also clears its expirations: not readable
+  if (at != kNever && !waiting_) await_timer();
 }
 
 TimeUs BusDriver::clock_now_us() const {
@@ -221,7 +224,7 @@ TimeUs BusDriver::next_wake_us() const {
 void BusDriver::arm() {
   if (stopped_ || catching_up_) return;
   const TimeUs next = next_wake_us();
-  if (next == armed_for_ && !timer_fired_) return;  // already waiting for exactly that (or for nothing)
+  if (next == armed_for_) return;  // already waiting for exactly that (or for nothing)
   set_timer(next);
 }
 

@@ -136,7 +136,7 @@ class BusDriver {
   void advance(TimeUs to, TimeUs clock);
   void flush();
   void arm();
-  /// Keeps one wait on the wake-up timer pending; when it expires, run_due runs.
+  /// Waits on the wake-up timer; when it expires, run_due runs.
   void await_timer();
   /// Sets the wake-up timer to virtual time `at` (kNever: disarmed).
   void set_timer(TimeUs at);
@@ -162,7 +162,7 @@ class BusDriver {
   // this sets it once, for one epoll_ctl a wait.
   int timer_fd_ = -1;
   io::asio::posix::stream_descriptor timer_;
-  bool timer_fired_ = false;  // expired and not set since: the fd stays readable
+  bool waiting_ = false;  // a wait on timer_ is pending (queued only after a set: never on an expired fd)
   std::vector<OutputFn> outputs_;
   std::vector<std::uint8_t> out_;
   /// Per sink call not yet flushed: when its bytes finished on the wire, and how many.

@@ -77,7 +77,6 @@ PtyEndpoint::PtyEndpoint(asio::io_context& io, std::string link_path, std::uint3
   if (::openpty(&master_fd_, &slave_fd_, name, nullptr, nullptr) != 0) throw sys_error("openpty");
   slave_path_ = name;
   // Watch opens and closes of the slave before anyone can know its name through the link.
-  // (The doorbell first: an event recorded is then always rung too.)
   int bell = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
   int events = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
   if (bell >= 0 && events >= 0 && ::inotify_add_watch(bell, slave_path_.c_str(), IN_OPEN | IN_CLOSE) >= 0 &&
@@ -357,7 +356,15 @@ void PtyEndpoint::watch_clients() {
     }
     read_client_events();
     apply_client_events();
-    if (!closed_) watch_clients();
+    if (closed_) return;
+    watch_clients();
+    // The kernel queues an event to each instance in turn: the one that rang
+    // may have been first, so the record is read once more after this.
+    asio::post(master_.get_executor(), [this, alive = std::weak_ptr<int>(alive_)] {
+      if (alive.expired() || closed_) return;
+      read_client_events();
+      apply_client_events();
+    });
   });
 }
 
