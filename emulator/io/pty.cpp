@@ -85,6 +85,10 @@ PtyEndpoint::PtyEndpoint(asio::io_context& io, std::string link_path, std::uint3
     events_fd_ = events;
     clients_known_ = true;
   } else {
+    log_->warn("pty {}: cannot watch its clients (inotify: {}; two instances a pty, fs.inotify.max_user_instances "
+               "per user): replies are written with nobody there to read them, and a client may read replies "
+               "to the one before it",
+               link_path_, std::strerror(errno));
     if (bell >= 0) ::close(bell);
     if (events >= 0) ::close(events);
   }
