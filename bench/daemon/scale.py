@@ -9,7 +9,15 @@ stepped in turn as the daemon's buses are separate worlds: the ratio daemon CPU 
 figure against one copy stepped that many times (its data stays in cache: 3.5-5 % cheaper a
 step) is printed beside it, as the ratio was taken before 2026-12-24.
 
+With --windows N (N > 1, the default 6) the --seconds are N windows, each followed by the bare steps on the
+same CPU while the daemon is stopped (SIGSTOP; it re-syncs when continued, and the next window
+starts after that): the median of the N ratios, so that a machine whose speed drifts during the
+run (it did, by 60 %, on 2026-12-24) cannot set the daemon's minute against a bare figure taken
+in another state. Warnings are then counted within the windows only (a stop makes its own).
+--windows 1 is the single window of before 2026-12-24 04:00 UTC.
+
     /usr/bin/python3 bench/daemon/scale.py --build build [--buses 4] [--servos 251] [--seconds 60]
+        [--windows N]
 """
 
 import argparse
@@ -18,6 +26,7 @@ import os
 import re
 import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -30,6 +39,37 @@ from bench_daemon import bare_step_cpu, cpu_list, pin, proc_cpu_s, proc_sleeps, 
 BEHIND = "behind real time"
 
 
+def behind_count(log_path):
+    with open(log_path, errors="replace") as f:
+        return sum(BEHIND in l for l in f)
+
+
+def windowed(a, p, log_path, bench, mjcf, cpu, ready_ms):
+    """--windows: N windows of the daemon, each followed by the bare steps with the daemon stopped."""
+    per = a.seconds / a.windows
+    ratios, behind = [], 0
+    for w in range(a.windows):
+        b0 = behind_count(log_path)
+        c0, t0 = proc_cpu_s(p.pid), time.monotonic()
+        time.sleep(per)
+        c1, t1 = proc_cpu_s(p.pid), time.monotonic()
+        behind += behind_count(log_path) - b0
+        daemon = (c1 - c0) / (t1 - t0)
+        p.send_signal(signal.SIGSTOP)
+        try:
+            bare = bare_step_cpu(bench, mjcf, 1000, cpu=cpu, worlds=a.buses) * 1000 * a.buses
+        finally:
+            p.send_signal(signal.SIGCONT)
+        time.sleep(0.5)  # past the re-sync of its restart
+        ratios.append(daemon / bare)
+        print("scale: window %d: daemon %.1f %% of a core, bare steps of %d worlds %.1f %%: %.2f" %
+              (w + 1, daemon * 100, a.buses, bare * 100, ratios[-1]))
+    print("scale: %d buses x %d servos%s: exec -> READY %.0f ms; %d windows of %.0f s: daemon / bare median %.2f "
+          "(%.2f-%.2f); 'behind real time' warnings within the windows %d" %
+          (a.buses, a.servos, "" if cpu is None else " on CPU %d" % cpu, ready_ms, a.windows, per,
+           statistics.median(ratios), min(ratios), max(ratios), behind))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
@@ -37,6 +77,9 @@ def main():
     ap.add_argument("--buses", type=int, default=4)
     ap.add_argument("--servos", type=int, default=251)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--windows", type=int, default=6,
+                    help="split --seconds into this many windows, the bare steps after each (see above); "
+                         "1: one window, the bare steps after the daemon has exited (default: %(default)s)")
     ap.add_argument("--cpu", default=str(min(os.sched_getaffinity(0))),
                     help="the one CPU the daemon (from exec) and the bare steps run on (bench_daemon.pin), "
                          "or 'none' (default: %(default)s)")
@@ -62,6 +105,11 @@ def main():
                              preexec_fn=(lambda: pin(os.getpid(), cpu)) if cpu is not None else None)
         ready = read_ready(p, log_path, 60)
         ready_ms = (time.monotonic() - t0) * 1000
+        if a.windows > 1:
+            windowed(a, p, log_path, bench, mjcf, cpu, ready_ms)
+            p.send_signal(signal.SIGTERM)
+            p.wait(30)
+            return
         c0, s0, w0 = proc_cpu_s(p.pid), proc_sleeps(p.pid), time.monotonic()
         time.sleep(a.seconds)
         c1, s1, w1 = proc_cpu_s(p.pid), proc_sleeps(p.pid), time.monotonic()
