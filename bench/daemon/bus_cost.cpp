@@ -16,9 +16,10 @@
 // --host: a host at the bus's baud (921600 unless lss-emu options are given)
 // sends #<id>QD to every configured ID in turn, each as soon as the previous
 // reply's last byte is out (the cost_vs.py --host loop, in virtual time); the
-// plant steps on its worker, as the daemon's does while a host talks, and the ratio counts this thread's CPU
-// plus the worker's step (the process's CPU); with --inline the steps stay on
-// this thread (the protocol's cost without the hand-off).
+// plant steps on its worker, as the daemon's does while a host talks, and the
+// ratio counts this thread's CPU plus the worker's step (the process's CPU);
+// with --inline the steps stay on this thread (the protocol's cost without the
+// hand-off).
 #include <time.h>
 
 #include <algorithm>

@@ -3,7 +3,6 @@
 #include "emulator/daemon/driver.hpp"
 
 #include <sys/timerfd.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -21,9 +20,9 @@ BusDriver::BusDriver(io::asio::io_context& io, bus::Bus& bus, Clock::time_point 
       threaded_(dynamic_cast<physics::ThreadedPlant*>(&bus.plant())) {
   // steady_clock is CLOCK_MONOTONIC (libstdc++ on Linux), so its time points are the timerfd's.
   static_assert(std::chrono::steady_clock::is_steady);
-  timer_fd_ = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-  if (timer_fd_ < 0) throw std::runtime_error(std::string("timerfd_create: ") + std::strerror(errno));
-  timer_.assign(timer_fd_);
+  const int fd = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (fd < 0) throw std::runtime_error(std::string("timerfd_create: ") + std::strerror(errno));
+  timer_.assign(fd);
   bus_.set_output_sink([this](std::span<const std::uint8_t> bytes, TimeUs at_us) {
     out_.insert(out_.end(), bytes.begin(), bytes.end());
     out_due_.emplace_back(at_us, bytes.size());
@@ -71,7 +70,7 @@ void BusDriver::set_timer(TimeUs at) {
     if (spec.it_value.tv_sec == 0 && spec.it_value.tv_nsec == 0) spec.it_value.tv_nsec = 1;  // 0 would disarm
   }
   armed_for_ = at;
-  ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &spec, nullptr);  // also clears its expirations: not readable
+  ::timerfd_settime(timer_.native_handle(), TFD_TIMER_ABSTIME, &spec, nullptr);  // also clears its expirations: not readable
   if (at != kNever && !waiting_) await_timer();
 }
 

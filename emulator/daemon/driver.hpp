@@ -160,7 +160,6 @@ class BusDriver {
   // or far away, and again when we armed), and each set reprograms the
   // guest's timer, a busy daemon's dearest system call (docs/benchmarks.md);
   // this sets it once, for one epoll_ctl a wait.
-  int timer_fd_ = -1;
   io::asio::posix::stream_descriptor timer_;
   bool waiting_ = false;  // a wait on timer_ is pending (queued only after a set: never on an expired fd)
   std::vector<OutputFn> outputs_;
