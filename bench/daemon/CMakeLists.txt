@@ -8,7 +8,7 @@ add_executable(lss_bench_bus_cost bus_cost.cpp)
 target_link_libraries(lss_bench_bus_cost PRIVATE lss_daemon)
 
 # Regression guard (label "perf", ~8 s): the daemon's CPU per simulated second against a bare
-# mj_step of its own --write-mjcf model, failing only above twice the figure in perf_guard.json;
+# mj_step of its own --write-mjcf model, failing above the limit in perf_guard.json (CI reads ~1.10-1.15);
 # then the idle bus in virtual time (lss_bench_bus_cost) against the 1.10 target plus its margin.
 add_test(NAME perf_daemon_cost
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/perf_guard.py --build ${PROJECT_BINARY_DIR})
