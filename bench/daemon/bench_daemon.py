@@ -154,6 +154,33 @@ def proc_cpu_s(pid):
     return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def thread_times(pid):
+    """Each thread's CPU so far, by its name: {comm: [CPU s (schedstat), context switches]};
+    threads of one name are summed. (No user / system split: utime and stime are sampled at the
+    kernel's tick, and the same binary read 45 + 47 and 30 + 61 us a round trip in one run.)"""
+    out = {}
+    for tid in os.listdir("/proc/%d/task" % pid):
+        try:
+            base = "/proc/%d/task/%s/" % (pid, tid)
+            with open(base + "comm") as f:
+                name = f.read().strip()
+            with open(base + "schedstat") as f:
+                run_ns = int(f.read().split()[0])
+            with open(base + "status") as f:
+                switches = sum(int(x) for x in re.findall(r"ctxt_switches:\s+(\d+)", f.read()))
+        except FileNotFoundError:
+            continue
+        row = out.setdefault(name, [0.0, 0])
+        row[0] += run_ns * 1e-9
+        row[1] += switches
+    return out
+
+
+def thread_delta(after, before):
+    """after - before of two thread_times() readings, thread by thread."""
+    return {k: [a - b for a, b in zip(v, before.get(k, [0.0, 0]))] for k, v in after.items()}
+
+
 def proc_sleeps(pid):
     """Times the process's threads went to sleep (voluntary context switches, summed over threads):
     each one is a wake-up later."""
@@ -256,13 +283,14 @@ def other_cpu(cpu):
     return rest[0] if rest else None
 
 
-def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None, worlds=1):
+def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None, worlds=1, batch=1):
     """CPU seconds of one bare mj_step of `mjcf` (lss_bench_physics --bare-mjcf: its thread's CPU time),
-    back to back or, paced, one a millisecond (caches cold between steps, as in the daemon); on CPU
-    `cpu` if given (see pin). With worlds > 1: a step of one of that many separate copies of the
-    model, stepped in turn (as a daemon's buses are separate worlds)."""
+    back to back or, paced, one a millisecond (caches cold between steps, as in the daemon), or
+    `batch` of them every `batch` ms; on CPU `cpu` if given (see pin). With worlds > 1: a step of
+    one of that many separate copies of the model, stepped in turn (as a daemon's buses are
+    separate worlds)."""
     out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps), "--worlds", str(worlds)] +
-                         (["--paced"] if paced else []),
+                         (["--paced", "--batch", str(batch)] if paced else []),
                          stdout=subprocess.PIPE, preexec_fn=lambda: pin(os.getpid(), cpu),
                          universal_newlines=True, check=True).stdout
     return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6

@@ -7,10 +7,16 @@ builds see the same moments of a shared machine; the medians are printed.
 
 With --host, each window instead drives one daemon at a time with a full-speed host loop
 (#<id>QD to every ID in turn at 921600, each as soon as the reply arrived), alternating
-which goes first; its CPU over the window is compared as above. With --paced-echo, the
+which goes first, the other daemon and the echo stopped (SIGSTOP) meanwhile; its CPU over the
+window is compared as above, and each thread's CPU and context switches a round trip are
+printed at the end. With --paced-echo, the
 same loop also drives the ideal paced echo (bench/daemon/paced_echo.cpp, writing as the
 daemon's driver does: 921600, 150 us latency, 50 us output hold): a program that does
 nothing but pace these replies through a pty, the floor of any emulator's cost there.
+
+Idle, --paced-floor also times the bare step paced as a quiet daemon runs (--batch steps every
+--batch ms, lss_bench_physics --paced --batch: the caches go cold between batches as the daemon's
+do) and prints the daemons against that floor too.
 
     /usr/bin/python3 bench/daemon/cost_vs.py --before OLD/lss-emu --after NEW/lss-emu \\
         --physics-bench BUILD/bench/physics/lss_bench_physics [--windows 5] [--seconds 2] \\
@@ -28,7 +34,8 @@ import time
 import serial
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import Emu, PacedEcho, bare_step_cpu, cpu_list, default_cpus, other_cpu, pin  # noqa: E402
+from bench_daemon import (Emu, PacedEcho, bare_step_cpu, cpu_list, default_cpus, other_cpu, pin,  # noqa: E402
+                          thread_delta, thread_times)
 
 BUS = ["--servos", "0-250", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0"]
 
@@ -43,8 +50,11 @@ def booted(emu):
     raise RuntimeError("no reply from servo 250")
 
 
-def host_window(emu, port, seconds):
-    """CPU seconds per second of `emu` while a host queries it at full speed; round trips/s."""
+def host_window(emu, port, seconds, threads=None):
+    """CPU seconds per second of `emu` while a host queries it at full speed; round trips/s. With
+    `threads` (a dict), adds each thread's [CPU s, context switches] and the round
+    trips ("trips") of the window to it."""
+    th0 = thread_times(emu.proc.pid)
     c0, t0 = emu.cpu_s(), time.monotonic()
     trips, i = 0, 0
     while time.monotonic() - t0 < seconds:
@@ -52,7 +62,39 @@ def host_window(emu, port, seconds):
         trips += port.read_until(b"\r").endswith(b"\r")
         i = (i + 1) % 251
     wall = time.monotonic() - t0
-    return (emu.cpu_s() - c0) / wall, trips / wall
+    cpu = (emu.cpu_s() - c0) / wall
+    if threads is not None:
+        for k, v in thread_delta(thread_times(emu.proc.pid), th0).items():
+            row = threads.setdefault(k, [0.0, 0])
+            for j, x in enumerate(v):
+                row[j] += x
+        threads["trips"] = threads.get("trips", 0) + trips
+    return cpu, trips / wall
+
+
+def print_threads(name, threads):
+    """Per round trip, thread by thread: CPU and context switches."""
+    n = threads.get("trips", 0)
+    if not n:
+        return
+    rows = ["%s %.1f us, %.2f context switches" % (k, v[0] / n * 1e6, v[1] / n)
+        for k, v in sorted(threads.items(), key=lambda kv: kv[0]) if k != "trips" and v[0] > 0]
+    print("%s, a round trip by thread: %s" % (name, "; ".join(rows)))
+
+
+def stopped_others(emus, echo, keep):
+    """SIGSTOPs every daemon and the echo but `keep` (an idle one wakes 250 times a second on the
+    window's CPU and evicts the measured one's caches); returns them, to SIGCONT after."""
+    others = [e for e in list(emus.values()) + ([echo] if echo else []) if e is not keep]
+    for e in others:
+        e.proc.send_signal(signal.SIGSTOP)
+    time.sleep(0.3)  # past the re-sync of `keep`'s own restart
+    return others
+
+
+def resume(others):
+    for e in others:
+        e.proc.send_signal(signal.SIGCONT)
 
 
 def main():
@@ -64,6 +106,11 @@ def main():
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--host", action="store_true")
     ap.add_argument("--paced-echo", help="with --host: also drive this ideal paced echo")
+    ap.add_argument("--paced-floor", action="store_true",
+                    help="idle: also the bare step paced --batch steps every --batch ms, the daemons against it")
+    ap.add_argument("--batch", type=int, default=4,
+                    help="steps a quiet daemon runs a wake-up: DriverLimits::quiet_defer_us (3 ms) / the period, "
+                         "plus the one due (default: %(default)s)")
     ap.add_argument("--hold-us", type=int, default=50, help="the paced echo's output hold (DriverLimits)")
     ap.add_argument("--cpus", default=default_cpus(),
                     help="CPUs the windows take in turn: the daemons, the paced echo and the bare step of a "
@@ -89,6 +136,8 @@ def main():
         trip_count = {"before": 0, "after": 0}
         cpus_of = {"before": [], "after": []}  # each window's CPU (of a core)
         echo_trips = []
+        threads = {"before": {}, "after": {}, "paced echo": {}}
+        paced_of, paced_ratio = [], {"before": [], "after": []}  # --paced-floor
         for w in range(a.windows):
             on = cpus[w % len(cpus)]
             if on is not None:
@@ -101,13 +150,21 @@ def main():
             if a.host:
                 for k in order:
                     w0 = emus[k].get("/v1/bus")["real_time"]["wakeups"]
-                    cpu[k], t = host_window(emus[k], ports[k], a.seconds)
+                    others = stopped_others(emus, echo, emus[k])
+                    try:
+                        cpu[k], t = host_window(emus[k], ports[k], a.seconds, threads[k])
+                    finally:
+                        resume(others)
                     trips[k].append(t)
                     cpus_of[k].append(cpu[k])
                     wakes[k] += emus[k].get("/v1/bus")["real_time"]["wakeups"] - w0
                     trip_count[k] += t * a.seconds
                 if echo:
-                    c, t = host_window(echo, echo_port, a.seconds)
+                    others = stopped_others(emus, echo, echo)
+                    try:
+                        c, t = host_window(echo, echo_port, a.seconds, threads["paced echo"])
+                    finally:
+                        resume(others)
                     echo_cpu.append(c)
                     echo_trips.append(t)
                     print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
@@ -131,6 +188,14 @@ def main():
             bare = bare_step_cpu(a.physics_bench, mjcf, 2000, cpu=on) * 1000  # CPU s per simulated second
             for k in cpu:
                 ratio[k].append(cpu[k] / bare)
+            if a.paced_floor and not a.host:
+                paced = bare_step_cpu(a.physics_bench, mjcf, 2000, paced=True, cpu=on, batch=a.batch) * 1000
+                paced_of.append(paced / bare)
+                for k in cpu:
+                    paced_ratio[k].append(cpu[k] / paced)
+                print("window %d: bare mj_step paced %d every %d ms %.1f %% of a core (%.3f x back to back); "
+                      "before %.2f, after %.2f x it" % (w + 1, a.batch, a.batch, paced * 100, paced / bare,
+                                                      paced_ratio["before"][-1], paced_ratio["after"][-1]))
             if echo:
                 echo_ratio.append(echo_cpu[-1] / bare)
                 for k in cpu:
@@ -146,6 +211,11 @@ def main():
               "(after / before %.3f)" % ("full-speed host at 921600" if a.host else "251 servos idle", a.windows,
                                          statistics.median(ratio["before"]), statistics.median(ratio["after"]),
                                          statistics.median(x / y for x, y in zip(ratio["after"], ratio["before"]))))
+        if paced_of:
+            print("against the bare step paced %d every %d ms (median %.3f x back to back), median of windows: "
+                  "before %.2f, after %.2f" % (a.batch, a.batch, statistics.median(paced_of),
+                                               statistics.median(paced_ratio["before"]),
+                                               statistics.median(paced_ratio["after"])))
         if echo_cpu:
             e = statistics.median(echo_cpu)
             print("paced echo, median %.1f %% of a core, %.2f x bare; bare mj_step + paced echo (%.2f x bare): "
@@ -162,6 +232,8 @@ def main():
                                  statistics.median(c / t for c, t in zip(cpus_of["before"], trips["before"])) * 1e6,
                                  statistics.median(c / t for c, t in zip(cpus_of["after"], trips["after"])) * 1e6))
         if a.host:
+            for k, v in threads.items():
+                print_threads(k, v)
             print("driver wake-ups per round trip (physics periods included): before %.2f, after %.2f" % (
                 wakes["before"] / trip_count["before"], wakes["after"] / trip_count["after"]))
         for k, e in emus.items():  # since start: dominated by the windows' round trips
