@@ -11,7 +11,8 @@ which goes first, the other daemon and the echo stopped (SIGSTOP) meanwhile; its
 window is compared as above, and each thread's CPU and context switches a round trip are
 printed at the end. With --paced-echo, the
 same loop also drives the ideal paced echo (bench/daemon/paced_echo.cpp, writing as the
-daemon's driver does: 921600, 150 us latency, 50 us output hold): a program that does
+daemon's driver does: 921600, 150 us latency, 50 us output hold, the same reply bytes as the
+daemons' idle servos, --echo-value): a program that does
 nothing but pace these replies through a pty, the floor of any emulator's cost there.
 
 Idle, --paced-floor also times the bare step paced as a quiet daemon runs (--batch steps every
@@ -111,6 +112,9 @@ def main():
     ap.add_argument("--batch", type=int, default=4,
                     help="steps a quiet daemon runs a wake-up: DriverLimits::quiet_defer_us (3 ms) / the period, "
                          "plus the one due (default: %(default)s)")
+    ap.add_argument("--echo-value", default="0",
+                    help="the paced echo's reply value: what the daemons' idle servos answer to QD, so that "
+                         "both write as many bytes a reply (default: %(default)s)")
     ap.add_argument("--hold-us", type=int, default=50, help="the paced echo's output hold (DriverLimits)")
     ap.add_argument("--cpus", default=default_cpus(),
                     help="CPUs the windows take in turn: the daemons, the paced echo and the bare step of a "
@@ -120,7 +124,7 @@ def main():
     cpus = cpu_list(a.cpus)
 
     emus = {"before": Emu(a.before, *BUS), "after": Emu(a.after, *BUS)}
-    echo = PacedEcho(a.paced_echo, 921600, 150, a.hold_us) if a.host and a.paced_echo else None
+    echo = PacedEcho(a.paced_echo, 921600, 150, a.hold_us, a.echo_value) if a.host and a.paced_echo else None
     echo_cpu, echo_ratio = [], []
     # The floor at each daemon's own rate: bare step + the echo's CPU per round trip x the daemon's
     # round trips/s (a daemon that answers more round trips than the echo does more work).

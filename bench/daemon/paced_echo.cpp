@@ -1,6 +1,6 @@
 // The baseline of the daemon's real-timing benchmark: an ideal paced echo.
 // It opens a pty, prints the slave's path, and answers each "#<id>QD\r" with
-// "*<id>QD1234\r" whose bytes it writes one by one at the times the emulator's
+// "*<id>QD<VALUE>\r" whose bytes it writes one by one at the times the emulator's
 // wire model gives (query bytes at 10 bits/baud from the moment the query was
 // read, the firmware latency, then each reply byte when it has finished on the
 // wire), sleeping to absolute deadlines in between. It does nothing else, so
@@ -12,7 +12,11 @@
 // With HOLD_US it writes as lss-emu's driver does (DriverLimits::output_hold_us):
 // it sleeps until HOLD_US after the first unwritten byte has finished and
 // writes every byte finished by then in one write.
-//   lss_bench_paced_echo [BAUD [LATENCY_US [HOLD_US]]]     (defaults 115200 150 0)
+// VALUE is the reply's value text, "1234" unless given: a comparison with
+// lss-emu passes what its servos answer, so that both write as many bytes
+// (idle servos answer QD0: "1234" made each reply three bytes longer, 33 us at
+// 921600, and the echo answered 8-9 % fewer round trips a second).
+//   lss_bench_paced_echo [BAUD [LATENCY_US [HOLD_US [VALUE]]]]   (defaults 115200 150 0 1234)
 #include <pty.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -61,8 +65,9 @@ int main(int argc, char** argv) {
   const long baud = argc > 1 ? std::atol(argv[1]) : 115200;
   const long latency_us = argc > 2 ? std::atol(argv[2]) : 150;
   const long hold_us = argc > 3 ? std::atol(argv[3]) : 0;
-  if (baud <= 0 || latency_us < 0 || hold_us < 0) {
-    std::fprintf(stderr, "usage: %s [BAUD [LATENCY_US [HOLD_US]]]\n", argv[0]);
+  const std::string value = argc > 4 ? argv[4] : "1234";
+  if (baud <= 0 || latency_us < 0 || hold_us < 0 || value.find('\r') != std::string::npos) {
+    std::fprintf(stderr, "usage: %s [BAUD [LATENCY_US [HOLD_US [VALUE]]]]\n", argv[0]);
     return 2;
   }
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // as lss-emu does
@@ -102,7 +107,7 @@ int main(int argc, char** argv) {
       }
       query += buf[i];
       if (buf[i] != '\r') continue;
-      const std::string reply = "*" + query.substr(1, query.size() - 2) + "1234\r";
+      const std::string reply = "*" + query.substr(1, query.size() - 2) + value + "\r";
       const long long start = first_byte_ns + static_cast<long long>(query.size()) * byte_ns + latency_us * 1000LL;
       auto end_of = [&](std::size_t k) { return start + static_cast<long long>(k + 1) * byte_ns; };
       for (std::size_t k = 0; k < reply.size();) {
