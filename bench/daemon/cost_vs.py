@@ -15,17 +15,22 @@ daemon's driver does: 921600, 150 us latency, 50 us output hold, the same reply 
 daemons' idle servos, --echo-value): a program that does
 nothing but pace these replies through a pty, the floor of any emulator's cost there.
 
+--shared-floor runs the bare step, one a millisecond, beside the echo on its CPU during the echo's
+window, and prints the daemons against the sum of the two: an emulator on one CPU does both jobs,
+and each evicts the other's caches.
+
 Idle, --paced-floor also times the bare step paced as a quiet daemon runs (--batch steps every
 --batch ms, lss_bench_physics --paced --batch: the caches go cold between batches as the daemon's
 do) and prints the daemons against that floor too.
 
     /usr/bin/python3 bench/daemon/cost_vs.py --before OLD/lss-emu --after NEW/lss-emu \\
         --physics-bench BUILD/bench/physics/lss_bench_physics [--windows 5] [--seconds 2] \\
-        [--host [--paced-echo BUILD/bench/daemon/lss_bench_paced_echo]]
+        [--host [--paced-echo BUILD/bench/daemon/lss_bench_paced_echo [--shared-floor]]] [--paced-floor]
 """
 
 import argparse
 import os
+import re
 import signal
 import statistics
 import subprocess
@@ -112,6 +117,9 @@ def main():
     ap.add_argument("--batch", type=int, default=4,
                     help="steps a quiet daemon runs a wake-up: DriverLimits::quiet_defer_us (3 ms) / the period, "
                          "plus the one due (default: %(default)s)")
+    ap.add_argument("--shared-floor", action="store_true",
+                    help="with --paced-echo: also run the bare step, one a millisecond, beside the echo on its "
+                         "CPU, and print the daemons against that sum (an emulator on one CPU does both jobs)")
     ap.add_argument("--echo-value", default="0",
                     help="the paced echo's reply value: what the daemons' idle servos answer to QD, so that "
                          "both write as many bytes a reply (default: %(default)s)")
@@ -142,6 +150,7 @@ def main():
         echo_trips = []
         threads = {"before": {}, "after": {}, "paced echo": {}}
         paced_of, paced_ratio = [], {"before": [], "after": []}  # --paced-floor
+        shared = []  # --shared-floor: (echo + the step beside it, the step beside it) in CPU s a second
         for w in range(a.windows):
             on = cpus[w % len(cpus)]
             if on is not None:
@@ -165,10 +174,24 @@ def main():
                     trip_count[k] += t * a.seconds
                 if echo:
                     others = stopped_others(emus, echo, echo)
+                    beside = None
+                    if a.shared_floor:  # the bare step paced one a millisecond beside the echo, on its CPU
+                        beside = subprocess.Popen(
+                            [a.physics_bench, "--bare-mjcf", mjcf, "--steps", str(int(a.seconds * 1000) + 300),
+                             "--paced"], stdout=subprocess.PIPE, universal_newlines=True,
+                            preexec_fn=lambda: pin(os.getpid(), on))
+                        time.sleep(0.15)  # past its model's load
                     try:
                         c, t = host_window(echo, echo_port, a.seconds, threads["paced echo"])
                     finally:
                         resume(others)
+                        if beside:
+                            out = beside.communicate(timeout=60)[0]
+                    if beside:
+                        step_s = float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
+                        shared.append((c + step_s * 1000, step_s * 1000))
+                        print("window %d: bare mj_step paced beside the echo %.1f %% of a core" % (w + 1,
+                                                                                                 step_s * 1e5))
                     echo_cpu.append(c)
                     echo_trips.append(t)
                     print("window %d: paced echo %.1f %% of a core, round trips/s %.0f" % (w + 1, c * 100, t))
@@ -235,6 +258,12 @@ def main():
                   "included)" % (statistics.median(c / t for c, t in zip(echo_cpu, echo_trips)) * 1e6,
                                  statistics.median(c / t for c, t in zip(cpus_of["before"], trips["before"])) * 1e6,
                                  statistics.median(c / t for c, t in zip(cpus_of["after"], trips["after"])) * 1e6))
+        if shared:
+            print("against the paced echo with the bare step paced beside it on its CPU (median %.1f %% of a "
+                  "core, the step %.1f %%), median of windows: before %.2f, after %.2f" % (
+                      statistics.median(x for x, _ in shared) * 100, statistics.median(y for _, y in shared) * 100,
+                      statistics.median(cpus_of["before"][i] / shared[i][0] for i in range(len(shared))),
+                      statistics.median(cpus_of["after"][i] / shared[i][0] for i in range(len(shared)))))
         if a.host:
             for k, v in threads.items():
                 print_threads(k, v)

@@ -9,9 +9,12 @@
 // It also records how late each of its own writes was against the modelled
 // time (the same figure lss-emu reports in GET /v1/bus real_time) and prints
 // "late_us count=N p50=A p90=B p99=C max=D" on stdout when sent SIGTERM.
-// With HOLD_US it writes as lss-emu's driver does (DriverLimits::output_hold_us):
-// it sleeps until HOLD_US after the first unwritten byte has finished and
-// writes every byte finished by then in one write.
+// With HOLD_US it writes as lss-emu's driver does (DriverLimits::output_hold_us,
+// BusDriver::next_wake_us): the bytes finishing within HOLD_US after the first
+// unwritten one has finished go out in one write when the last of them has
+// finished. (Until 2026-12-24 it slept until HOLD_US after the first and so
+// wrote a reply's last byte up to HOLD_US after its time, later than lss-emu,
+// and answered 5-10 % fewer round trips a second.)
 // VALUE is the reply's value text, "1234" unless given: a comparison with
 // lss-emu passes what its servos answer, so that both write as many bytes
 // (idle servos answer QD0: "1234" made each reply three bytes longer, 33 us at
@@ -111,9 +114,11 @@ int main(int argc, char** argv) {
       const long long start = first_byte_ns + static_cast<long long>(query.size()) * byte_ns + latency_us * 1000LL;
       auto end_of = [&](std::size_t k) { return start + static_cast<long long>(k + 1) * byte_ns; };
       for (std::size_t k = 0; k < reply.size();) {
-        const long long wake = end_of(k) + hold_us * 1000LL;
+        // The bytes finishing within the hold after the first unwritten one go
+        // out together when the last of them has finished (BusDriver::next_wake_us).
         std::size_t j = k + 1;
-        while (j < reply.size() && end_of(j) <= wake) ++j;
+        while (j < reply.size() && end_of(j) <= end_of(k) + hold_us * 1000LL) ++j;
+        const long long wake = end_of(j - 1);
         sleep_until_ns(wake);
         const long long written = now_ns();
         if (write(master, reply.data() + k, j - k) != static_cast<ssize_t>(j - k)) break;
