@@ -283,17 +283,30 @@ def other_cpu(cpu):
     return rest[0] if rest else None
 
 
+def bare_step_start(bench, mjcf, steps, paced=False, cpu=None, worlds=1, batch=1):
+    """Starts a bare mj_step run of `mjcf` (lss_bench_physics --bare-mjcf, on CPU `cpu` if given: see
+    pin) and returns it; bare_step_result waits for its figure. See bare_step_cpu for the rest."""
+    return subprocess.Popen([bench, "--bare-mjcf", mjcf, "--steps", str(steps), "--worlds", str(worlds)] +
+                            (["--paced", "--batch", str(batch)] if paced else []),
+                            stdout=subprocess.PIPE, preexec_fn=lambda: pin(os.getpid(), cpu),
+                            universal_newlines=True)
+
+
+def bare_step_result(proc, timeout=None):
+    """CPU seconds of one step of a run bare_step_start started, once it has ended."""
+    out = proc.communicate(timeout=timeout)[0]
+    if proc.returncode != 0:
+        raise subprocess.CalledProcessError(proc.returncode, proc.args, out)
+    return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
+
+
 def bare_step_cpu(bench, mjcf, steps, paced=False, cpu=None, worlds=1, batch=1):
     """CPU seconds of one bare mj_step of `mjcf` (lss_bench_physics --bare-mjcf: its thread's CPU time),
     back to back or, paced, one a millisecond (caches cold between steps, as in the daemon), or
     `batch` of them every `batch` ms; on CPU `cpu` if given (see pin). With worlds > 1: a step of
     one of that many separate copies of the model, stepped in turn (as a daemon's buses are
     separate worlds)."""
-    out = subprocess.run([bench, "--bare-mjcf", mjcf, "--steps", str(steps), "--worlds", str(worlds)] +
-                         (["--paced", "--batch", str(batch)] if paced else []),
-                         stdout=subprocess.PIPE, preexec_fn=lambda: pin(os.getpid(), cpu),
-                         universal_newlines=True, check=True).stdout
-    return float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
+    return bare_step_result(bare_step_start(bench, mjcf, steps, paced, cpu, worlds, batch))
 
 
 def cost_ratio(binary, emu, bench, bus_args, runs, window_s, steps=2000, paced=False, cpus=(None,)):

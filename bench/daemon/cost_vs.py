@@ -30,7 +30,6 @@ do) and prints the daemons against that floor too.
 
 import argparse
 import os
-import re
 import signal
 import statistics
 import subprocess
@@ -40,8 +39,8 @@ import time
 import serial
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_daemon import (Emu, PacedEcho, bare_step_cpu, cpu_list, default_cpus, other_cpu, pin,  # noqa: E402
-                          thread_delta, thread_times)
+from bench_daemon import (Emu, PacedEcho, bare_step_cpu, bare_step_result, bare_step_start, cpu_list,  # noqa: E402
+                          default_cpus, other_cpu, pin, thread_delta, thread_times)
 
 BUS = ["--servos", "0-250", "--baud", "921600", "--boot-delay", "0.3", "--control", "127.0.0.1:0"]
 
@@ -176,19 +175,15 @@ def main():
                     others = stopped_others(emus, echo, echo)
                     beside = None
                     if a.shared_floor:  # the bare step paced one a millisecond beside the echo, on its CPU
-                        beside = subprocess.Popen(
-                            [a.physics_bench, "--bare-mjcf", mjcf, "--steps", str(int(a.seconds * 1000) + 300),
-                             "--paced"], stdout=subprocess.PIPE, universal_newlines=True,
-                            preexec_fn=lambda: pin(os.getpid(), on))
+                        beside = bare_step_start(a.physics_bench, mjcf, int(a.seconds * 1000) + 300, paced=True,
+                                                 cpu=on)
                         time.sleep(0.15)  # past its model's load
                     try:
                         c, t = host_window(echo, echo_port, a.seconds, threads["paced echo"])
                     finally:
                         resume(others)
-                        if beside:
-                            out = beside.communicate(timeout=60)[0]
                     if beside:
-                        step_s = float(re.search(r"bare mj_step ([\d.]+) us", out).group(1)) * 1e-6
+                        step_s = bare_step_result(beside, timeout=60)
                         shared.append((c + step_s * 1000, step_s * 1000))
                         print("window %d: bare mj_step paced beside the echo %.1f %% of a core" % (w + 1,
                                                                                                  step_s * 1e5))
